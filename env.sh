@@ -1,0 +1,20 @@
+# Source this file (". ./env.sh") after scripts/setup_env.sh: it activates the virtual environment
+# with the ROS 2 Jazzy wheels, overlays the colcon install/ of this checkout and keeps DDS
+# discovery on this machine unless you chose otherwise.
+_rms_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")" && pwd)"
+if [ ! -f "$_rms_root/install/setup.bash" ] || [ ! -x "$_rms_root/.venv/bin/python" ]; then
+    echo "rail_mem_sim is not set up here yet: run $_rms_root/scripts/setup_env.sh first" >&2
+    return 1 2>/dev/null || exit 1
+fi
+# shellcheck disable=SC1091
+. "$_rms_root/.venv/bin/activate"
+# ament_index finds the wheels' resources under the venv prefix.
+case ":${AMENT_PREFIX_PATH:-}:" in
+    *":$VIRTUAL_ENV:"*) ;;
+    *) export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}" ;;
+esac
+# shellcheck disable=SC1091
+. "$_rms_root/install/setup.bash"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+unset _rms_root

@@ -1,0 +1,20 @@
+# Wheel-rail contact for every Newmark step taken in one tick (lossless at solver resolution):
+# the arrays hold one entry per step, in order, so a recording of these messages reproduces
+# the simulation's contact history exactly.
+# Sign convention (rail_mem_sim): indentation = wheelset displacement - rail deflection at
+# r = 0 + irregularity height; indentation > 0 is compression. Displacements are positive
+# downward, the irregularity height positive upward. Contact force >= 0 is compressive for the
+# Hertz law; the linearised law may give a (non-physical) negative, tensile force.
+
+std_msgs/Header header          # stamp: simulation time at the last step of the tick
+uint32 run_id                   # increments at every reset
+uint64 first_step               # index (from the start of the run) of the first entry
+float64 static_load             # W [N], static wheel load of this run
+float64[] time                  # [s] simulation time of each step
+float64[] position              # s [m] contact position of each step
+float64[] contact_force         # F_c [N]
+float64[] indentation           # [m]
+float64[] irregularity          # [m] railhead irregularity height at the contact point
+bool[] in_contact               # false while the wheel is off the rail (jumping)
+float64 max_contact_force       # [N] maximum of contact_force over this tick
+uint32 episode_count            # running count of loss-of-contact episodes in this run

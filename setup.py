@@ -1,0 +1,38 @@
+"""ament_python package rail_mem_sim: every executable is a console-script entry point."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'rail_mem_sim'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+        ('share/' + PACKAGE + '/config/schedules', glob('config/schedules/*.yaml')),
+        ('share/' + PACKAGE + '/launch', glob('launch/*.py')),
+        ('share/' + PACKAGE + '/msg_defs/msg', glob('msg_defs/msg/*.msg')),
+    ],
+    install_requires=['setuptools', 'numpy', 'scipy', 'PyYAML'],
+    zip_safe=True,
+    maintainer='rail_mem_sim maintainers',
+    maintainer_email='maintainers@rail-mem-sim.example.org',
+    description='High-speed train-track dynamics by the moving element method, as ROS 2 nodes.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'sim_node = rail_mem_sim.nodes.sim_node:main',
+            'param_node = rail_mem_sim.nodes.param_node:main',
+            'recorder_node = rail_mem_sim.nodes.recorder_node:main',
+            'rail-mem-study = rail_mem_sim.study:main',
+            'rail-mem-replay = rail_mem_sim.replay:main',
+            'rail-mem-analyze = rail_mem_sim.analysis:main',
+            'rail-mem-pipeline = rail_mem_sim.pipeline:main',
+        ],
+    },
+)
