@@ -1,0 +1,255 @@
+"""The parameter schema: the single source of truth for every model setting.
+
+Each setting has a dotted key (``vehicle.speed``), a kind, a default, a unit, an allowed range
+and a description. The YAML files in ``config/``, the ROS parameter declarations, the CLI
+``--set KEY=VALUE`` keys and the validation messages are all derived from :data:`SCHEMA`.
+
+A transition is switched off by ``transition.stiffness_ratio = 1`` (uniform track); the
+position ``transition.position`` is then ignored.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Iterator, Mapping
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A configuration value is unknown, of the wrong type or outside its allowed range."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One model setting.
+
+    ``minimum``/``maximum`` bound numeric values; ``min_inclusive``/``max_inclusive`` state
+    whether the bound itself is allowed. ``runtime_mutable`` settings may change while a
+    simulation runs (through the model's ``set_*`` methods); all others need a reset.
+    """
+
+    name: str
+    kind: str                      # "float", "int" or "str"
+    default: Any
+    unit: str
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    min_inclusive: bool = True
+    max_inclusive: bool = True
+    choices: tuple[str, ...] = ()
+    runtime_mutable: bool = False
+
+    def range_text(self) -> str:
+        """Allowed range as a person reads it, e.g. ``(0, 500] m/s``."""
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        lo = "-inf" if self.minimum is None else f"{self.minimum:g}"
+        hi = "inf" if self.maximum is None else f"{self.maximum:g}"
+        left = "[" if self.minimum is not None and self.min_inclusive else "("
+        right = "]" if self.maximum is not None and self.max_inclusive else ")"
+        return f"{left}{lo}, {hi}{right} {self.unit}".rstrip()
+
+
+def _p(name, kind, default, unit, description, **kw) -> Parameter:
+    return Parameter(name, kind, default, unit, description, **kw)
+
+
+_POS = dict(minimum=0.0, min_inclusive=False)
+_NONNEG = dict(minimum=0.0)
+
+SCHEMA: dict[str, Parameter] = {p.name: p for p in [
+    _p("vehicle.model", "str", "sprung_mass", "",
+       "Vehicle model: three-mass sprung vehicle or a constant moving force W",
+       choices=("sprung_mass", "moving_force")),
+    _p("vehicle.speed", "float", 90.0, "m/s",
+       "Initial (and target) speed; must stay below the critical speed of the track",
+       runtime_mutable=True, **_POS),
+    _p("vehicle.max_acceleration", "float", 5.0, "m/s^2",
+       "Bound on the acceleration used to ramp run-time speed changes", maximum=100.0, **_POS),
+    _p("vehicle.car_body_mass", "float", 2000.0, "kg", "Car body mass per wheel", **_POS),
+    _p("vehicle.bogie_mass", "float", 300.0, "kg", "Bogie mass per wheel", **_POS),
+    _p("vehicle.wheelset_mass", "float", 940.0, "kg", "Wheelset mass per wheel", **_POS),
+    _p("vehicle.secondary_stiffness", "float", 1.2e5, "N/m",
+       "Secondary suspension stiffness (car body - bogie)", **_POS),
+    _p("vehicle.secondary_damping", "float", 1.25e4, "N s/m",
+       "Secondary suspension damping (car body - bogie)", **_NONNEG),
+    _p("vehicle.primary_stiffness", "float", 1.0e6, "N/m",
+       "Primary suspension stiffness (bogie - wheelset)", **_POS),
+    _p("vehicle.primary_damping", "float", 5.0e3, "N s/m",
+       "Primary suspension damping (bogie - wheelset)", **_NONNEG),
+    _p("rail.flexural_rigidity", "float", 6.12e6, "N m^2", "Rail bending stiffness EI", **_POS),
+    _p("rail.mass_per_length", "float", 60.34, "kg/m", "Rail mass per length", **_POS),
+    _p("foundation.stiffness", "float", 1.0e7, "N/m^2",
+       "Winkler foundation stiffness k1 (before the transition)", **_POS),
+    _p("foundation.damping_ratio", "float", 0.1, "",
+       "Foundation damping ratio zeta; damping per length c = 2 zeta sqrt(k m)",
+       maximum=10.0, **_NONNEG),
+    _p("transition.position", "float", 45.0, "m",
+       "Transition point x0, measured from the start of travel of the contact point",
+       minimum=-1.0e6, maximum=1.0e6),
+    _p("transition.stiffness_ratio", "float", 1.0, "",
+       "k2/k1 beyond the transition; 1 means a uniform track (no transition)",
+       maximum=1000.0, runtime_mutable=True, **_POS),
+    _p("transition.damping_rule", "str", "sqrt_stiffness", "",
+       "Damping beyond the transition: sqrt_stiffness c2 = 2 zeta sqrt(k2 m), constant c2 = c1",
+       choices=("sqrt_stiffness", "constant")),
+    _p("contact.model", "str", "hertz", "", "Wheel-rail contact law",
+       choices=("hertz", "linear")),
+    _p("contact.young_modulus", "float", 2.1e11, "Pa", "Young's modulus of wheel and rail", **_POS),
+    _p("contact.poisson_ratio", "float", 0.3, "", "Poisson's ratio of wheel and rail",
+       maximum=0.5, max_inclusive=False, **_NONNEG),
+    _p("contact.wheel_radius", "float", 0.46, "m", "Wheel rolling radius", **_POS),
+    _p("contact.rail_radius", "float", 0.30, "m", "Railhead transverse radius", **_POS),
+    _p("irregularity.amplitude", "float", 0.0005, "m",
+       "Amplitude a of the sinusoidal railhead irregularity", maximum=0.05,
+       runtime_mutable=True, **_NONNEG),
+    _p("irregularity.wavelength", "float", 1.0, "m", "Irregularity wavelength lambda",
+       maximum=100.0, **_POS),
+    _p("irregularity.ramp_length", "float", 3.0, "m",
+       "Length x_c over which the irregularity ramps in from zero", maximum=1000.0, **_POS),
+    _p("mesh.length", "float", 60.0, "m", "Length of the moving-element domain (load in the middle)",
+       **_POS),
+    _p("mesh.elements", "int", 600, "", "Number of equal elements (even: the load sits on a node)",
+       minimum=4, maximum=100000),
+    _p("solver.dt", "float", 0.0005, "s", "Newmark time step", maximum=0.01, **_POS),
+    _p("solver.distance", "float", 90.0, "m",
+       "Travel of the contact point at which the run ends", **_POS),
+    _p("analysis.window_reference", "str", "transition", "",
+       "Origin of the analysis window: the start of travel or the transition point x0",
+       choices=("start", "transition")),
+    _p("analysis.window_offset", "float", -5.0, "m",
+       "Start of the analysis window (episodes counted, DAF taken) relative to its origin"),
+    _p("analysis.sustained_window", "float", 15.0, "m",
+       "Class S when a loss-of-contact episode still starts within this last travel", **_NONNEG),
+    _p("gravity", "float", 9.81, "m/s^2", "Gravitational acceleration", **_POS),
+]}
+
+
+def iter_schema() -> Iterator[Parameter]:
+    """Parameters in declaration order (for ROS parameter declarations and CLI help)."""
+    return iter(SCHEMA.values())
+
+
+def defaults() -> dict[str, Any]:
+    """Flat dotted-key dictionary of all defaults."""
+    return {p.name: p.default for p in SCHEMA.values()}
+
+
+def critical_speed(stiffness: float, flexural_rigidity: float, mass_per_length: float) -> float:
+    """Critical speed v_cr = (4 k EI / m^2)^(1/4) of a beam on a Winkler foundation (m/s)."""
+    return (4.0 * stiffness * flexural_rigidity / mass_per_length**2) ** 0.25
+
+
+def _check_value(p: Parameter, value: Any) -> Any:
+    if p.kind == "str":
+        if not isinstance(value, str) or value not in p.choices:
+            raise ConfigError(f"{p.name}={value!r} is not allowed: expected {p.range_text()}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{p.name}={value!r} has the wrong type: expected a number in "
+                          f"{p.range_text()}")
+    if p.kind == "int":
+        if isinstance(value, float) and not value.is_integer():
+            raise ConfigError(f"{p.name}={value!r} must be an integer in {p.range_text()}")
+        value = int(value)
+    else:
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{p.name}={value!r} must be finite, in {p.range_text()}")
+    lo_bad = p.minimum is not None and (value < p.minimum or (value == p.minimum and not p.min_inclusive))
+    hi_bad = p.maximum is not None and (value > p.maximum or (value == p.maximum and not p.max_inclusive))
+    if lo_bad or hi_bad:
+        raise ConfigError(f"{p.name}={value!r} is out of range: allowed {p.range_text()}")
+    return value
+
+
+def _check_cross(cfg: dict[str, Any]) -> None:
+    ei, m = cfg["rail.flexural_rigidity"], cfg["rail.mass_per_length"]
+    k1 = cfg["foundation.stiffness"]
+    k_min = k1 * min(1.0, cfg["transition.stiffness_ratio"])
+    v_cr = critical_speed(k_min, ei, m)
+    if cfg["vehicle.speed"] >= v_cr:
+        raise ConfigError(f"vehicle.speed={cfg['vehicle.speed']!r} is out of range: allowed "
+                          f"(0, {v_cr:.6g}) m/s, below the critical speed (4 k EI / m^2)^(1/4) "
+                          f"of the softer track part")
+    if cfg["mesh.elements"] % 2:
+        raise ConfigError(f"mesh.elements={cfg['mesh.elements']!r} must be even so that the "
+                          f"load sits on the middle node: allowed even integers in "
+                          f"{SCHEMA['mesh.elements'].range_text()}")
+
+
+def validate(config: Mapping[str, Any]) -> dict[str, Any]:
+    """Check a flat dotted-key configuration and complete it with defaults.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown key, a wrong type, NaN/inf, a value out of range, or a speed at or
+        above the critical speed. The message names the key, the value and the allowed range.
+    """
+    unknown = [k for k in config if k not in SCHEMA]
+    if unknown:
+        raise ConfigError(f"unknown parameter {unknown[0]}={config[unknown[0]]!r}: allowed keys "
+                          f"are {', '.join(SCHEMA)}")
+    cfg = defaults()
+    for key, value in config.items():
+        cfg[key] = _check_value(SCHEMA[key], value)
+    _check_cross(cfg)
+    return cfg
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Flatten nested mappings into dotted keys (``{"a": {"b": 1}} -> {"a.b": 1}``)."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, name + "."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse ``KEY=VALUE``; the value is read as YAML (``90``, ``1e-3``, ``hertz``)."""
+    key, sep, raw = text.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError(f"override {text!r} is not of the form KEY=VALUE")
+    return key.strip(), yaml.safe_load(raw) if raw.strip() else raw
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a flat or nested YAML parameter file into flat dotted keys (not validated)."""
+    with open(path, encoding="utf-8") as fh:
+        tree = yaml.safe_load(fh) or {}
+    if not isinstance(tree, Mapping):
+        raise ConfigError(f"{path}: expected a mapping of parameters at the top level")
+    return flatten(tree)
+
+
+def load_config(path: str | Path | None = None,
+                overrides: Iterable[str] | Mapping[str, Any] = ()) -> dict[str, Any]:
+    """Defaults, then the YAML file at ``path``, then ``KEY=VALUE`` overrides; validated.
+
+    Returns
+    -------
+    dict
+        Flat dotted keys -> values for every key of :data:`SCHEMA`.
+    """
+    cfg: dict[str, Any] = read_yaml(path) if path is not None else {}
+    items = overrides.items() if isinstance(overrides, Mapping) else map(parse_override, overrides)
+    cfg.update(dict(items))
+    return validate(cfg)
+
+
+def analysis_layout(config: Mapping[str, Any]) -> dict[str, float]:
+    """Analysis window of a run: ``window_start``, ``window_end`` and ``sustained_window`` (m)."""
+    origin = config["transition.position"] if config["analysis.window_reference"] == "transition" else 0.0
+    return {
+        "window_start": origin + config["analysis.window_offset"],
+        "window_end": config["solver.distance"],
+        "sustained_window": config["analysis.sustained_window"],
+    }
