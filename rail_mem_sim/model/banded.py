@@ -103,7 +103,13 @@ class BandLU:
 
     def __init__(self, lower: np.ndarray, upper: np.ndarray):
         self.lower = lower      # unit lower band, dtbsv layout: L[i, j] at lower[i - j, j]
-        self.upper = upper      # upper band, dtbsv layout: U[i, j] at upper[KU + i - j, j]
+        # U = D V with V unit upper; V^T is stored as a lower band (the fastest dtbsv variant)
+        diagonal, n = upper[KU], upper.shape[1]
+        self.inv_diagonal = 1.0 / diagonal
+        vt = np.zeros((KU + 1, n))
+        for d in range(KU + 1):        # V[i, i+d] = U[i, i+d] / U[i, i] -> V^T at vt[d, i]
+            vt[d, : n - d] = upper[KU - d, d:] / diagonal[: n - d]
+        self.upper_transposed = np.asfortranarray(vt)
 
     @classmethod
     def factor(cls, ab: np.ndarray) -> "BandLU | None":
@@ -120,7 +126,8 @@ class BandLU:
     def solve_in_place(self, x: np.ndarray) -> np.ndarray:
         """Overwrite ``x`` by ``A^-1 x`` (``x`` must be a contiguous float64 vector)."""
         blas.dtbsv(KL, self.lower, x, lower=1, diag=1, overwrite_x=1)
-        blas.dtbsv(KU, self.upper, x, overwrite_x=1)
+        x *= self.inv_diagonal
+        blas.dtbsv(KU, self.upper_transposed, x, lower=1, trans=1, diag=1, overwrite_x=1)
         return x
 
     def solve(self, b: np.ndarray) -> np.ndarray:

@@ -7,8 +7,8 @@ Moving-frame element matrices (``r = x - s``, ``v = ds/dt``, ``a = dv/dt``)::
     K_e = EI int N''^T N'' - m v^2 int N'^T N' - (c v + m a) int N^T N' + k int N^T N
 
 The Newmark effective matrix ``K_e + c_v C_e + c_a M_e`` is kept assembled in LAPACK band
-storage and ``[M | C]`` as one CSR matrix, so the right-hand side ``M p + C q`` is a single
-sparse product. Both ends are clamped.
+storage and ``[M | C]`` (scaled, see :mod:`.newmark`) as one CSR matrix, so the right-hand
+side is a single sparse product. Both ends are clamped.
 """
 from __future__ import annotations
 
@@ -77,13 +77,14 @@ class MovingElementRail:
 
     # -- assembly -------------------------------------------------------------------------
     def _build_csr_pattern(self, dofs: np.ndarray) -> None:
-        n, kb = self.n_dof, banded.KL
-        rows = np.arange(n)
-        lo = np.maximum(rows - kb, 0)
-        width = np.minimum(rows + kb, n - 1) - lo + 1
+        """CSR pattern of ``[M | C]``: DOF ``i`` of node ``j`` couples to nodes ``j-1..j+1``."""
+        n = self.n_dof
+        node = np.arange(n) // 2
+        lo = 2 * np.maximum(node - 1, 0)
+        width = 2 * np.minimum(node + 1, self.elements) + 2 - lo
         indptr = np.concatenate([[0], np.cumsum(2 * width)])
-        cols = [np.concatenate([np.arange(lo[i], lo[i] + width[i])] * 2) + np.repeat([0, n], width[i])
-                for i in rows]
+        cols = [np.concatenate([np.arange(lo[i], lo[i] + width[i]),
+                                n + np.arange(lo[i], lo[i] + width[i])]) for i in range(n)]
         self._indptr, self._indices = indptr.astype(np.int32), np.concatenate(cols).astype(np.int32)
         r, c = dofs[:, :, None], dofs[:, None, :]
         self._pos_m = indptr[r] + (c - lo[r])
@@ -103,9 +104,10 @@ class MovingElementRail:
         self.keff_band[banded.KL + banded.KU, self.fixed_dofs] = 1.0
         data = self._csr_data
         data[:] = 0.0
-        mass = self.mass_per_length * self.integrals["NN"] * self._free_rows
+        nm = self.newmark
+        mass = nm.mass_scale * self.mass_per_length * self.integrals["NN"] * self._free_rows
         np.add.at(data, self._pos_m, np.broadcast_to(mass, self._pos_m.shape))
-        np.add.at(data, self._pos_c, self.damp_blocks * self._free_rows)
+        np.add.at(data, self._pos_c, nm.damping_scale * self.damp_blocks * self._free_rows)
 
     def move_transition(self, location: TransitionLocation) -> np.ndarray:
         """Update only the elements whose foundation changed; returns their indices."""
@@ -124,17 +126,18 @@ class MovingElementRail:
         d_eff, d_damp = eff - self.eff_blocks[changed], damp - self.damp_blocks[changed]
         self.eff_blocks[changed], self.damp_blocks[changed] = eff, damp
         banded.band_add(self.keff_band, d_eff * self._free_both[changed], changed)
-        np.add.at(self._csr_data, self._pos_c[changed], d_damp * self._free_rows[changed])
+        np.add.at(self._csr_data, self._pos_c[changed],
+                  self.newmark.damping_scale * d_damp * self._free_rows[changed])
         return changed
 
     # -- products -------------------------------------------------------------------------
     @property
     def history_buffer(self) -> tuple[np.ndarray, np.ndarray]:
-        """Views ``(p, q)`` into the stacked vector multiplied by ``[M | C]``."""
+        """Views ``(P, Q)`` of the scaled Newmark history (see :mod:`.newmark`)."""
         return self._pq[: self.n_dof], self._pq[self.n_dof:]
 
     def history_force(self, out: np.ndarray) -> np.ndarray:
-        """``out = M p + C q`` for the history vectors held in :attr:`history_buffer`."""
+        """``out = (16/dt^2) M P + (4/dt) C Q`` for the history in :attr:`history_buffer`."""
         out[:] = 0.0
         if _csr_matvec is not None:
             _csr_matvec(self.n_dof, 2 * self.n_dof, self._indptr, self._indices,
@@ -144,7 +147,7 @@ class MovingElementRail:
         return out
 
     def mass_damping_matrix(self) -> sp.csr_matrix:
-        """``[M | C]`` as a CSR matrix (clamped rows zero)."""
+        """``[(16/dt^2) M | (4/dt) C]`` as a CSR matrix (clamped rows zero)."""
         return sp.csr_matrix((self._csr_data, self._indices, self._indptr),
                              shape=(self.n_dof, 2 * self.n_dof))
 

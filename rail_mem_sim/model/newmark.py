@@ -1,10 +1,11 @@
-"""Newmark constant average acceleration (gamma = 1/2, beta = 1/4) in a two-vector form.
+"""Newmark constant average acceleration (gamma = 1/2, beta = 1/4) in a scaled two-vector form.
 
-For ``M a + C v + K u = F`` the step reads ``(K + c_v C + c_a M) u' = F' + M p + C q`` with
-``c_a = 4/dt^2``, ``c_v = 2/dt`` and the history vectors ``p = c_a u + (4/dt) v + a``,
-``q = c_v u + v``. After the step they follow from the new displacement alone:
-``p' = (16/dt^2) u' - (4/dt) q - p`` and ``q' = (4/dt) u' - q``, so velocity and acceleration
-need not be stored (``v = q - c_v u``, ``a = p - c_a u - (4/dt) v``).
+For ``M a + C v + K u = F`` a step reads ``(K + c_v C + c_a M) u' = F' + M p + C q`` with
+``c_a = 4/dt^2``, ``c_v = 2/dt`` and the history ``p = c_a u + (4/dt) v + a``,
+``q = c_v u + v``. After the step ``p' = (16/dt^2) u' - (4/dt) q - p`` and
+``q' = (4/dt) u' - q``. Stored scaled, ``P = p / (16/dt^2)`` and ``Q = q / (4/dt)``, the update
+is two vector operations, ``Q' = u' - Q`` and ``P' = Q' - P``, and the right-hand side is
+``(16/dt^2) M P + (4/dt) C Q``. Velocity and acceleration are not stored but recovered.
 """
 from __future__ import annotations
 
@@ -27,19 +28,28 @@ class NewmarkConstants:
         """Damping factor of the effective matrix, 2/dt (1/s)."""
         return 2.0 / self.dt
 
+    @property
+    def mass_scale(self) -> float:
+        """Factor of ``M P`` in the right-hand side, 16/dt^2."""
+        return 16.0 / self.dt**2
+
+    @property
+    def damping_scale(self) -> float:
+        """Factor of ``C Q`` in the right-hand side, 4/dt."""
+        return 4.0 / self.dt
+
     def history(self, u, v, a):
-        """History vectors ``(p, q)`` from displacement, velocity and acceleration."""
-        return self.c_a * u + (4.0 / self.dt) * v + a, self.c_v * u + v
+        """Scaled history ``(P, Q)`` from displacement, velocity and acceleration."""
+        p = self.c_a * u + (4.0 / self.dt) * v + a
+        return p / self.mass_scale, (self.c_v * u + v) / self.damping_scale
 
-    def rates(self, u, p, q):
-        """Velocity and acceleration ``(v, a)`` recovered from ``(u, p, q)``."""
-        v = q - self.c_v * u
-        return v, p - self.c_a * u - (4.0 / self.dt) * v
+    def rates(self, u, big_p, big_q):
+        """Velocity and acceleration ``(v, a)`` recovered from ``(u, P, Q)``."""
+        v = self.damping_scale * big_q - self.c_v * u
+        return v, self.mass_scale * big_p - self.c_a * u - (4.0 / self.dt) * v
 
-    def update_history(self, u_new: np.ndarray, p: np.ndarray, q: np.ndarray) -> None:
-        """Advance ``p`` and ``q`` in place to the new displacement ``u_new``."""
-        p *= -1.0
-        p += (16.0 / self.dt**2) * u_new
-        p -= (4.0 / self.dt) * q
-        q *= -1.0
-        q += (4.0 / self.dt) * u_new
+    @staticmethod
+    def update_history(u_new: np.ndarray, big_p: np.ndarray, big_q: np.ndarray) -> None:
+        """Advance the scaled history in place to the new displacement ``u_new``."""
+        np.subtract(u_new, big_q, out=big_q)
+        np.subtract(big_q, big_p, out=big_p)

@@ -230,17 +230,18 @@ class TrackVehicleModel:
                 u_free = self._lu.solve_in_place(rhs)
                 g = self._unit_response
             irr = height_at(position, self.irregularity_amplitude, lam, xc)
-            y_free = veh.free_displacement()
             if self.moving_force:
                 force, delta = self.static_load, math.nan
             else:
-                delta_free = y_free[2] - u_free[c] + irr
+                z, wheel_free = veh.predict()
+                delta_free = wheel_free - u_free[c] + irr
                 compliance = g[c] - h_w
                 if self.linear:
                     force, delta = solve_linear(delta_free, compliance, self.contact_stiffness)
                 else:
                     force, delta = solve_hertz(delta_free, compliance, self.hertz)
-                veh.commit(y_free + force * veh.response)
+                veh.commit(z, force)
+                wheel = wheel_free + force * h_w
             np.multiply(g, force, out=scratch)
             u_free += scratch
             self.u, self._rhs = u_free, self.u
@@ -252,7 +253,7 @@ class TrackVehicleModel:
             out.contact_force[done], out.indentation[done], out.irregularity[done] = force, delta, irr
             out.in_contact[done] = delta > 0.0 if not self.moving_force else True
             out.rail_deflection_contact[done] = self.u[c]
-            out.wheelset_displacement[done] = math.nan if self.moving_force else veh.displacement[2]
+            out.wheelset_displacement[done] = math.nan if self.moving_force else wheel
             done += 1
         self.steps += done
         batch = out.head(done)

@@ -2,7 +2,7 @@
 
 Displacements positive down. Secondary suspension ``k_s, c_s`` between car body and bogie,
 primary ``k_p, c_p`` between bogie and wheelset; the contact force ``F`` acts upward on the
-wheelset. The moving-force model has no vehicle: a constant force ``W`` on the rail.
+wheelset. (The moving-force model has no vehicle: a constant force ``W`` on the rail.)
 """
 from __future__ import annotations
 
@@ -13,36 +13,40 @@ from .newmark import NewmarkConstants
 CAR, BOGIE, WHEELSET = 0, 1, 2
 
 
+def _chain(upper: float, lower: float) -> np.ndarray:
+    """Matrix of two springs (or dampers) in a column: car body - bogie - wheelset."""
+    return np.array([[upper, -upper, 0.0],
+                     [-upper, upper + lower, -lower],
+                     [0.0, -lower, lower]])
+
+
 class SprungVehicle:
     """Linear three-DOF vehicle advanced by the same Newmark rule as the track.
 
-    Within a step the new displacements are affine in the contact force:
-    ``y = y_free + F * response`` with ``response`` the (constant) displacement per newton.
+    Within a step the new displacements are affine in the contact force,
+    ``y = y_free + F * response``, and so is the new scaled history ``[P; Q]``: one 7x6
+    product per step gives the wheelset's free displacement and the next history.
     """
 
     def __init__(self, cfg: dict, newmark: NewmarkConstants):
         m = np.array([cfg["vehicle.car_body_mass"], cfg["vehicle.bogie_mass"],
                       cfg["vehicle.wheelset_mass"]])
-        ks, cs = cfg["vehicle.secondary_stiffness"], cfg["vehicle.secondary_damping"]
-        kp, cp = cfg["vehicle.primary_stiffness"], cfg["vehicle.primary_damping"]
-        self.masses = m
-        self.gravity = cfg["gravity"]
-        self.stiffness = self._chain(ks, kp)
-        self.damping = self._chain(cs, cp)
-        self.newmark = newmark
-        k_eff = self.stiffness + newmark.c_v * self.damping + newmark.c_a * np.diag(m)
-        inv = np.linalg.inv(k_eff)
-        self._from_history = np.hstack([inv * m[None, :], inv @ self.damping])  # (3, 6)
-        self._gravity_free = inv @ (m * self.gravity)
-        self.response = inv @ np.array([0.0, 0.0, -1.0])
-        self.history = np.zeros(6)      # [p (3), q (3)]
-        self.displacement = np.zeros(3)
-
-    @staticmethod
-    def _chain(upper: float, lower: float) -> np.ndarray:
-        return np.array([[upper, -upper, 0.0],
-                         [-upper, upper + lower, -lower],
-                         [0.0, -lower, lower]])
+        self.masses, self.gravity, self.newmark = m, cfg["gravity"], newmark
+        self.stiffness = _chain(cfg["vehicle.secondary_stiffness"], cfg["vehicle.primary_stiffness"])
+        self.damping = _chain(cfg["vehicle.secondary_damping"], cfg["vehicle.primary_damping"])
+        inv = np.linalg.inv(self.stiffness + newmark.c_v * self.damping + newmark.c_a * np.diag(m))
+        free = np.hstack([newmark.mass_scale * inv * m[None, :], newmark.damping_scale * inv @ self.damping])
+        gravity_free = inv @ (m * self.gravity)
+        self.response = inv @ np.array([0.0, 0.0, -1.0])      # displacement per newton of F
+        pick_p, pick_q = np.eye(6)[:3], np.eye(6)[3:]
+        to_q = free - pick_q
+        # rows 0-5: next [P; Q] without the constant and force terms; row 6: free wheelset
+        self._map = np.vstack([to_q - pick_p, to_q, free[WHEELSET]])
+        self._constant = np.concatenate([gravity_free, gravity_free])
+        self._per_newton = np.concatenate([self.response, self.response])
+        self._wheelset_free_constant = gravity_free[WHEELSET]
+        self.history = np.zeros(6)
+        self._previous = np.zeros(6)
 
     @property
     def static_load(self) -> float:
@@ -51,34 +55,33 @@ class SprungVehicle:
 
     def set_static(self, wheelset_displacement: float) -> None:
         """Static equilibrium on a wheelset displacement, at rest (contact force W)."""
-        g, (mc, mb, _) = self.gravity, self.masses
-        bogie = wheelset_displacement + (mc + mb) * g / self.stiffness_primary
-        car = bogie + mc * g / self.stiffness_secondary
-        self.displacement = np.array([car, bogie, wheelset_displacement])
-        p, q = self.newmark.history(self.displacement, np.zeros(3), np.zeros(3))
-        self.history = np.concatenate([p, q])
+        (mc, mb, _), g = self.masses, self.gravity
+        bogie = wheelset_displacement + (mc + mb) * g / self.stiffness[2, 2]
+        car = bogie + mc * g / self.stiffness[0, 0]
+        y = np.array([car, bogie, wheelset_displacement])
+        big_p, big_q = self.newmark.history(y, np.zeros(3), np.zeros(3))
+        self.history = np.concatenate([big_p, big_q])
+        self._previous = np.concatenate([big_p, y - big_q])   # so that displacement == y
+
+    def predict(self) -> tuple[np.ndarray, float]:
+        """Start a step: returns the provisional product and the free wheelset displacement."""
+        z = self._map @ self.history
+        return z, z[6] + self._wheelset_free_constant
+
+    def commit(self, z: np.ndarray, force: float) -> None:
+        """Finish the step with contact force ``force`` (N): advance the history."""
+        nxt = z[:6]
+        nxt += self._constant
+        nxt += force * self._per_newton
+        self._previous, self.history = self.history, nxt
 
     @property
-    def stiffness_primary(self) -> float:
-        return float(self.stiffness[2, 2])
-
-    @property
-    def stiffness_secondary(self) -> float:
-        return float(self.stiffness[0, 0])
-
-    def free_displacement(self) -> np.ndarray:
-        """New displacements for zero contact force in the coming step (m)."""
-        return self._from_history @ self.history + self._gravity_free
-
-    def commit(self, displacement: np.ndarray) -> None:
-        """Accept the step's displacements and advance the Newmark history."""
-        self.displacement = displacement
-        nm = self.newmark
-        p, q = self.history[:3], self.history[3:]
-        self.history = np.concatenate([(16.0 / nm.dt**2) * displacement - (4.0 / nm.dt) * q - p,
-                                       (4.0 / nm.dt) * displacement - q])
+    def displacement(self) -> np.ndarray:
+        """Car body, bogie, wheelset displacements (m, down +): ``y = Q' + Q``."""
+        return self.history[3:] + self._previous[3:]
 
     def state(self) -> dict:
         """Displacement, velocity and acceleration of car body, bogie and wheelset (SI)."""
-        v, a = self.newmark.rates(self.displacement, self.history[:3], self.history[3:])
-        return {"displacement": self.displacement.copy(), "velocity": v, "acceleration": a}
+        y = self.displacement
+        v, a = self.newmark.rates(y, self.history[:3], self.history[3:])
+        return {"displacement": y, "velocity": v, "acceleration": a}
