@@ -15,6 +15,11 @@ case ":${AMENT_PREFIX_PATH:-}:" in
 esac
 # shellcheck disable=SC1091
 . "$_rms_root/install/setup.bash"
+# Without the ros2 CLI, the executables that `ros2 run rail_mem_sim ...` would find go on PATH.
+case ":$PATH:" in
+    *":$_rms_root/install/rail_mem_sim/lib/rail_mem_sim:"*) ;;
+    *) export PATH="$_rms_root/install/rail_mem_sim/lib/rail_mem_sim:$PATH" ;;
+esac
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 unset _rms_root

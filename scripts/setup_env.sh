@@ -92,9 +92,11 @@ repair_cmake_paths() {
 }
 
 # --- colcon build ------------------------------------------------------------------------------
+# What colcon build depends on: everything but the Python sources, which --symlink-install
+# links (a new Python package folder needs a rebuild, so the __init__.py files count).
 build_inputs() {
-    (cd "$ROOT" && find msg_defs package.xml setup.py setup.cfg resource config launch \
-        -type f -print | LC_ALL=C sort)
+    (cd "$ROOT" && { find msg_defs package.xml setup.py setup.cfg resource config launch \
+        -type f -print; find rail_mem_sim -name __init__.py; } 2>/dev/null | LC_ALL=C sort)
 }
 
 ensure_build() {

@@ -1,0 +1,1 @@
+"""Thin rclpy adapters around the model: sim_node, param_node, recorder_node."""

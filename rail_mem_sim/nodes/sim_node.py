@@ -1,0 +1,320 @@
+"""sim_node: steps the MEM track and vehicle model at a fixed rate and publishes its state.
+
+Topics (sign convention of rail_mem_sim_msgs: displacements positive downward):
+``rail/deflection``, ``vehicle/state``, ``contact/state`` (every Newmark step of the tick),
+``contact/jumping`` (true while the wheel is off the rail), ``sim/status``, ``sim/run_info``
+(transient local) and ``/clock``. Services: ``sim/reset`` (std_srvs/Trigger) and ``sim/pause``
+(std_srvs/SetBool). Every model parameter is a ROS parameter under its schema name.
+"""
+from __future__ import annotations
+
+import array
+import math
+import sys
+import time
+from typing import Any
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Bool
+from std_srvs.srv import SetBool, Trigger
+
+from rail_mem_sim.model.params import SCHEMA, ConfigError, defaults, validate
+from rail_mem_sim.model.solver import TrackVehicleModel
+from rail_mem_sim.nodes.pacing import StepPacer
+from rail_mem_sim.nodes.ros_params import declare_model_parameters, model_values, yaml_text
+from rail_mem_sim_msgs.msg import ContactState, RailDeflection, RunInfo, SimStatus, VehicleState
+
+# Reliable and deep enough that a recorder keeps every message at as-fast-as-possible rates.
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+RUN_INFO_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+_SETTERS = {
+    'vehicle.speed': 'set_target_speed',
+    'transition.stiffness_ratio': 'set_stiffness_ratio',
+    'irregularity.amplitude': 'set_irregularity_amplitude',
+}
+
+
+def _doubles(values: np.ndarray) -> array.array:
+    out = array.array('d')
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return out
+
+
+class SimNode(Node):
+    """The simulator: parameters in, model steps, messages out."""
+
+    def __init__(self) -> None:
+        super().__init__('sim_node')
+        self._declare_node_parameters()
+        declare_model_parameters(self, defaults())
+        self.config = self._validated_startup_config()
+        self.run_id, self.revision, self.clock_offset = 0, 0, 0.0
+        self.paused = bool(self.get_parameter('start_paused').value)
+        self.last_error = ''
+        self.model = TrackVehicleModel(self.config)
+        self.in_contact = True
+        self.pacer = StepPacer(self.config['solver.dt'], self.rate_hz,
+                               self.get_parameter('real_time_factor').value)
+        self._make_interfaces()
+        self.add_on_set_parameters_callback(self._validate_change)
+        self.add_post_set_parameters_callback(self._apply_change)
+        self._publish_run_info('start')
+        self.get_logger().info(
+            f'MEM model ready: {self.config["mesh.elements"]} elements, dt {self.config["solver.dt"]} s, '
+            f'speed {self.config["vehicle.speed"]} m/s, {self.rate_hz:g} Hz, '
+            f'real-time factor {self.pacer.rtf:g}' + (' (paused)' if self.paused else ''))
+
+    # --- set-up ----------------------------------------------------------------------------
+    def _declare_node_parameters(self) -> None:
+        from rcl_interfaces.msg import FloatingPointRange
+        self.declare_parameter('rate_hz', 100.0, ParameterDescriptor(
+            description='Timer rate of the simulation loop and of publishing [Hz]',
+            floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1000.0, step=0.0)],
+            read_only=True))
+        self.declare_parameter('real_time_factor', 1.0, ParameterDescriptor(
+            description='Simulated seconds per wall-clock second; 0 runs as fast as possible',
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0, step=0.0)]))
+        self.declare_parameter('publish_when_finished', True, ParameterDescriptor(
+            description='Keep publishing the final state (and /clock) after the run has ended'))
+        self.declare_parameter('start_paused', False, ParameterDescriptor(
+            description='Start with the simulation paused (resume with sim/pause false)',
+            read_only=True))
+        self.rate_hz = float(self.get_parameter('rate_hz').value)
+
+    def _validated_startup_config(self) -> dict[str, Any]:
+        values = model_values(self.get_parameters(list(SCHEMA)))
+        try:
+            return validate(values)
+        except ConfigError as err:
+            # A bad params file is a start-up error the user must fix: say what and stop.
+            raise SystemExit(f'sim_node: invalid parameter: {err}') from None
+
+    def _make_interfaces(self) -> None:
+        self.pub_deflection = self.create_publisher(RailDeflection, 'rail/deflection', STREAM_QOS)
+        self.pub_vehicle = self.create_publisher(VehicleState, 'vehicle/state', STREAM_QOS)
+        self.pub_contact = self.create_publisher(ContactState, 'contact/state', STREAM_QOS)
+        self.pub_jumping = self.create_publisher(Bool, 'contact/jumping', STREAM_QOS)
+        self.pub_status = self.create_publisher(SimStatus, 'sim/status', STREAM_QOS)
+        self.pub_run_info = self.create_publisher(RunInfo, 'sim/run_info', RUN_INFO_QOS)
+        self.pub_clock = self.create_publisher(Clock, '/clock', STREAM_QOS)
+        self.create_service(Trigger, 'sim/reset', self._on_reset)
+        self.create_service(SetBool, 'sim/pause', self._on_pause)
+        self.timer = self.create_timer(1.0 / self.rate_hz, self._on_tick)
+
+    # --- parameters --------------------------------------------------------------------------
+    def _validate_change(self, params) -> SetParametersResult:
+        candidate = dict(self.config)
+        candidate.update(model_values(params))
+        try:
+            validate(candidate)
+        except ConfigError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _apply_change(self, params) -> None:
+        changes = model_values(params)
+        for p in params:
+            if p.name == 'real_time_factor':
+                self.pacer.rtf = float(p.value)
+                self.pacer.anchor(time.monotonic(), self.model.steps)
+                self.pacer.forget()
+        if not changes:
+            return
+        self.config = validate({**self.config, **changes})
+        applied, pending = [], []
+        for name, value in changes.items():
+            if name in _SETTERS:
+                getattr(self.model, _SETTERS[name])(value)
+                applied.append(f'{name}={value}')
+            else:
+                pending.append(f'{name}={value}')
+        if applied:
+            self.revision += 1
+            self._publish_run_info('parameter change')
+            self.get_logger().info('applied at once: ' + ', '.join(applied))
+        if pending:
+            self.get_logger().info('applies at the next reset: ' + ', '.join(pending))
+
+    # --- services ----------------------------------------------------------------------------
+    def _on_reset(self, request, response):
+        self.clock_offset += self.model.time
+        self.model = TrackVehicleModel(self.config)
+        self.in_contact = True
+        self.run_id += 1
+        self.revision = 0
+        self.last_error = ''
+        self.pacer.anchor(time.monotonic(), 0)
+        self.pacer.forget()
+        self._publish_run_info('reset')
+        response.success, response.message = True, f'run {self.run_id} started from the steady state'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_pause(self, request, response):
+        if not request.data and self.last_error:
+            response.success = False
+            response.message = f'cannot resume after a numerical failure ({self.last_error}): call sim/reset'
+            return response
+        self.paused = bool(request.data)
+        self.pacer.anchor(time.monotonic(), self.model.steps)
+        self.pacer.forget()
+        response.success, response.message = True, 'paused' if self.paused else 'running'
+        return response
+
+    # --- the loop ----------------------------------------------------------------------------
+    def _on_tick(self) -> None:
+        now = time.monotonic()
+        running = not (self.paused or self.model.finished)
+        steps, compute_s = 0, 0.0
+        if running:
+            n_steps = self.pacer.steps_due(now, self.model.steps)
+            if n_steps:
+                steps, compute_s = self._advance(n_steps)
+        self.pacer.record(now, self.clock_offset + self.model.time, steps, compute_s)
+        if running or self.get_parameter('publish_when_finished').value:
+            self._publish_state()
+        self._publish_status()
+
+    def _advance(self, n_steps: int) -> tuple[int, float]:
+        """Step the model; returns the steps taken and the seconds spent."""
+        start = time.perf_counter()
+        try:
+            with np.errstate(all='raise'):
+                batch = self.model.advance(n_steps)
+            if not np.all(np.isfinite(batch.contact_force)):
+                raise FloatingPointError('non-finite contact force')
+        except (FloatingPointError, ArithmeticError, ValueError, np.linalg.LinAlgError) as err:
+            self.paused = True
+            self.last_error = f'numerical failure at s={self.model.position:.3f} m: {err}; paused'
+            self.get_logger().error(self.last_error)
+            return 0, 0.0
+        compute_s = time.perf_counter() - start
+        if len(batch.time):
+            self.in_contact = bool(batch.in_contact[-1])
+            self._publish_contact(batch)
+        return len(batch.time), compute_s
+
+    # --- publishing --------------------------------------------------------------------------
+    def _sim_clock(self, stamp) -> None:
+        """Write the simulation clock (monotonic across resets) into a Time message."""
+        stamp.sec, stamp.nanosec = divmod(round((self.clock_offset + self.model.time) * 1e9), 1_000_000_000)
+
+    def _stamp(self, msg) -> None:
+        self._sim_clock(msg.header.stamp)
+        msg.header.frame_id = 'track'
+
+    def _publish_contact(self, batch) -> None:
+        msg = ContactState()
+        self._stamp(msg)
+        msg.run_id = self.run_id
+        msg.first_step = int(self.model.steps - len(batch.time))
+        msg.static_load = float(self.model.static_load)
+        msg.time = _doubles(batch.time)
+        msg.position = _doubles(batch.position)
+        msg.contact_force = _doubles(batch.contact_force)
+        msg.indentation = _doubles(batch.indentation)
+        msg.irregularity = _doubles(batch.irregularity)
+        msg.in_contact = batch.in_contact.tolist()
+        msg.max_contact_force = float(np.max(batch.contact_force))
+        msg.episode_count = int(self.model.episode_count)
+        self.pub_contact.publish(msg)
+
+    def _publish_state(self) -> None:
+        model = self.model
+        clock = Clock()
+        self._sim_clock(clock.clock)
+        self.pub_clock.publish(clock)
+
+        r, deflection = model.rail_profile()
+        rail = RailDeflection()
+        self._stamp(rail)
+        rail.run_id = self.run_id
+        rail.contact_position = float(model.position)
+        rail.r_start = float(r[0])
+        rail.node_spacing = float(r[1] - r[0])
+        rail.deflection = _doubles(deflection)
+        # The load sits on the middle node of the moving mesh (r = 0).
+        rail.contact_deflection = float(deflection[len(deflection) // 2])
+        x0 = self.config['transition.position']
+        rail.transition_r = float(x0 - model.position) if self.config['transition.stiffness_ratio'] != 1.0 else math.nan
+        self.pub_deflection.publish(rail)
+
+        vehicle = VehicleState()
+        self._stamp(vehicle)
+        vehicle.run_id = self.run_id
+        vehicle.contact_position = float(model.position)
+        vehicle.speed, vehicle.acceleration = float(model.speed), float(model.acceleration)
+        vehicle.target_speed = float(model.target_speed)
+        state = model.vehicle_state()
+        for index, part in enumerate(('car_body', 'bogie', 'wheelset')):
+            for quantity in ('displacement', 'velocity', 'acceleration'):
+                setattr(vehicle, f'{part}_{quantity}', float(state[quantity][index]))
+        self.pub_vehicle.publish(vehicle)
+        self.pub_jumping.publish(Bool(data=not self.in_contact))
+
+    def _publish_status(self) -> None:
+        model = self.model
+        status = SimStatus()
+        self._stamp(status)
+        status.run_id = self.run_id
+        status.sim_time = float(model.time)
+        status.distance = float(model.position)
+        status.target_distance = float(self.config['solver.distance'])
+        status.step_count = int(model.steps)
+        status.real_time_factor = float(self.pacer.achieved_rtf())
+        status.requested_real_time_factor = float(self.pacer.rtf)
+        status.transition_phase = int(model.transition_phase)
+        status.paused = self.paused
+        status.finished = bool(model.finished)
+        status.last_error = self.last_error
+        self.pub_status.publish(status)
+
+    def _publish_run_info(self, reason: str) -> None:
+        info = RunInfo()
+        self._stamp(info)
+        info.run_id, info.revision, info.reason = self.run_id, self.revision, reason
+        info.static_load = float(self.model.static_load)
+        info.speed = float(self.config['vehicle.speed'])
+        info.stiffness_ratio = float(self.config['transition.stiffness_ratio'])
+        info.transition_position = float(self.config['transition.position'])
+        info.irregularity_amplitude = float(self.config['irregularity.amplitude'])
+        info.irregularity_wavelength = float(self.config['irregularity.wavelength'])
+        info.contact_model = str(self.config['contact.model'])
+        info.parameter_names = list(self.config)
+        info.parameter_values = [yaml_text(v) for v in self.config.values()]
+        self.pub_run_info.publish(info)
+
+
+def main(args=None) -> None:
+    """Entry point of ``sim_node`` (``ros2 run rail_mem_sim sim_node``)."""
+    if args is None and any(a in ('-h', '--help') for a in sys.argv[1:]):
+        print(__doc__.strip() + '\n\nusage: sim_node [--ros-args --params-file FILE -p NAME:=VALUE ...]\n'
+              'Parameters: rate_hz, real_time_factor, publish_when_finished, start_paused and every '
+              'model parameter of config/default.yaml (see `rail-mem-study run --help`).')
+        return
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,167 @@
+"""sim_node in its own process, watched by an independent plain-rclpy client over DDS."""
+from __future__ import annotations
+
+import signal
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
+
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from std_msgs.msg import Bool  # noqa: E402
+
+from ros_harness import TOPICS, Probe, stamp_seconds, start_node, stop  # noqa: E402
+from rail_mem_sim_msgs.msg import ContactState, SimStatus  # noqa: E402
+
+# A run long enough not to end during a test: 2 km at 90 m/s is 22 s of simulated time.
+LONG_RUN = {'solver.distance': 2000.0}
+
+
+@pytest.fixture
+def probe():
+    rclpy.init()
+    node = Probe()
+    yield node
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def running_sim(probe):
+    process = start_node('sim_node', params={**LONG_RUN, 'irregularity.amplitude': 5e-5})
+    try:
+        probe.wait_ready()
+        yield process
+    finally:
+        assert stop(process) == 0, process.stdout.read()
+
+
+def test_topics_have_the_documented_names_and_types(probe, running_sim):
+    probe.spin_for(1.0)
+    published = dict(probe.get_topic_names_and_types())
+    for topic, cls in TOPICS.items():
+        expected = f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'
+        assert expected in published.get(topic if topic.startswith('/') else '/' + topic, []), topic
+        assert probe.messages[topic], f'nothing received on {topic}'
+    assert probe.messages['sim/run_info'], 'no RunInfo (transient local) received'
+
+
+def test_rate_and_clock_follow_the_requested_values(probe, running_sim):
+    # Both within 10 %, as the issue asks; measured over 4 s of wall time after start-up.
+    probe.spin_for(1.0)
+    for topic in ('sim/status', '/clock'):
+        probe.messages[topic].clear(), probe.arrivals[topic].clear()
+    probe.spin_for(4.0)
+    arrivals = probe.arrivals['sim/status']
+    rate = (len(arrivals) - 1) / (arrivals[-1] - arrivals[0])
+    assert rate == pytest.approx(100.0, rel=0.10)
+    clocks, wall = probe.messages['/clock'], probe.arrivals['/clock']
+    rtf = (stamp_seconds(clocks[-1].clock) - stamp_seconds(clocks[0].clock)) / (wall[-1] - wall[0])
+    assert rtf == pytest.approx(1.0, rel=0.10)
+
+
+def test_double_real_time_factor_doubles_the_clock(probe, running_sim):
+    assert probe.set_remote(real_time_factor=2.0)[0].successful
+    probe.spin_for(0.5)
+    probe.messages['/clock'].clear(), probe.arrivals['/clock'].clear()
+    probe.spin_for(3.0)
+    clocks, wall = probe.messages['/clock'], probe.arrivals['/clock']
+    rtf = (stamp_seconds(clocks[-1].clock) - stamp_seconds(clocks[0].clock)) / (wall[-1] - wall[0])
+    assert rtf == pytest.approx(2.0, rel=0.10)
+
+
+def test_contact_state_is_lossless_and_continuous(probe, running_sim):
+    probe.spin_for(2.0)
+    msgs = [m for m in probe.messages['contact/state'] if m.run_id == 0]
+    assert len(msgs) > 50
+    for before, after in zip(msgs, msgs[1:]):
+        assert after.first_step == before.first_step + len(before.time), 'a step is missing'
+        assert after.time[0] > before.time[-1]
+
+
+def test_parameter_change_shows_in_the_output(probe, running_sim):
+    results = probe.set_remote(vehicle__speed=60.0)
+    assert results[0].successful, results[0].reason
+    # The speed ramps at vehicle.max_acceleration (default 5 m/s^2): 30 m/s takes 6 s.
+    probe.wait_for(lambda: probe.latest('vehicle/state') is not None
+                   and probe.latest('vehicle/state').target_speed == 60.0, 5.0, 'the new target speed')
+    first = probe.latest('vehicle/state').speed
+    probe.spin_for(1.5)
+    assert probe.latest('vehicle/state').speed < first < 90.0
+    assert probe.get_remote('vehicle.speed') == 60.0
+    infos = probe.messages['sim/run_info']
+    assert infos[-1].reason == 'parameter change' and infos[-1].speed == 60.0
+
+
+@pytest.mark.parametrize('name, value, expected', [
+    ('vehicle.speed', -5.0, 'vehicle.speed'),
+    ('vehicle.speed', 600.0, 'critical speed'),
+    ('transition.stiffness_ratio', 0.0, 'transition.stiffness_ratio'),
+    ('irregularity.amplitude', float('nan'), 'irregularity.amplitude'),
+])
+def test_invalid_value_is_refused_and_the_run_goes_on(probe, running_sim, name, value, expected):
+    probe.spin_for(0.3)
+    before = probe.latest('sim/status').step_count
+    result = probe.set_remote(**{name.replace('.', '__'): value})[0]
+    assert not result.successful
+    assert expected in result.reason and ('allowed' in result.reason or 'Min' in result.reason), result.reason
+    probe.spin_for(0.5)
+    status = probe.latest('sim/status')
+    assert status.step_count > before and not status.paused and not status.last_error
+    assert probe.get_remote(name) != value or value != value
+
+
+def test_pause_and_reset(probe, running_sim):
+    probe.spin_for(0.5)
+    assert probe.pause(True).success
+    probe.spin_for(0.3)
+    held = probe.latest('sim/status').step_count
+    probe.spin_for(0.7)
+    assert probe.latest('sim/status').step_count == held and probe.latest('sim/status').paused
+    assert probe.pause(False).success
+    probe.spin_for(0.5)
+    assert probe.latest('sim/status').step_count > held
+    clock_before = stamp_seconds(probe.latest('/clock').clock)
+    reply = probe.reset()
+    assert reply.success, reply.message
+    probe.wait_for(lambda: probe.latest('sim/status').run_id == 1, 5.0, 'run 1')
+    status = probe.latest('sim/status')
+    assert status.sim_time < 0.5 and status.distance < 45.0
+    # The clock stays monotonic across a reset so use_sim_time nodes never see time go back.
+    assert stamp_seconds(probe.latest('/clock').clock) >= clock_before
+    assert probe.messages['sim/run_info'][-1].reason == 'reset'
+
+
+def _run_to_end(probe, amplitude: float) -> list[bool]:
+    process = start_node('sim_node', params={'real_time_factor': 0.0,
+                                             'irregularity.amplitude': amplitude})
+    try:
+        probe.wait_for(lambda: probe.latest('sim/status') is not None
+                       and probe.latest('sim/status').finished, 30.0, 'the run to finish')
+        probe.spin_for(0.3)
+    finally:
+        assert stop(process) == 0
+    return [m.data for m in probe.messages['contact/jumping']]
+
+
+def test_jump_flag_in_a_severe_case(probe):
+    # Paper Table 3: a = 4 mm at 90 m/s loses contact ("S").
+    flags = _run_to_end(probe, 4e-3)
+    assert any(flags)
+    contact = probe.messages['contact/state']
+    assert any(not c for m in contact for c in m.in_contact)
+
+
+def test_jump_flag_never_on_a_near_smooth_track(probe):
+    # Paper Table 3: a = 0.05 mm at 90 m/s keeps contact ("0").
+    flags = _run_to_end(probe, 5e-5)
+    assert flags and not any(flags)
+    assert all(all(m.in_contact) for m in probe.messages['contact/state'])
+
+
+def test_sigint_exits_cleanly(probe):
+    process = start_node('sim_node', params=LONG_RUN)
+    probe.wait_ready()
+    assert stop(process, signal.SIGINT) == 0
+    output = process.stdout.read()
+    assert 'Traceback' not in output, output
