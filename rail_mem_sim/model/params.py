@@ -10,6 +10,7 @@ position ``transition.position`` is then ignored.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
@@ -128,6 +129,21 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
 ]}
 
 
+class _Loader(yaml.SafeLoader):
+    """Safe loader that also reads ``1e7`` and ``1.2e5`` as floats (YAML 1.2 rule)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)?(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)$|^[-+]?[0-9][0-9_]*\.[0-9_]*$"
+               r"|^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$"),
+    list("-+0123456789.niNI"))
+
+
+def _yaml(text_or_stream):
+    return yaml.load(text_or_stream, Loader=_Loader)
+
+
 def iter_schema() -> Iterator[Parameter]:
     """Parameters in declaration order (for ROS parameter declarations and CLI help)."""
     return iter(SCHEMA.values())
@@ -214,17 +230,17 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """Parse ``KEY=VALUE``; the value is read as YAML (``90``, ``1e-3``, ``hertz``)."""
+    """Parse ``KEY=VALUE``; the value is read as YAML (``90``, ``1e7``, ``hertz``, ``.nan``)."""
     key, sep, raw = text.partition("=")
     if not sep or not key.strip():
         raise ConfigError(f"override {text!r} is not of the form KEY=VALUE")
-    return key.strip(), yaml.safe_load(raw) if raw.strip() else raw
+    return key.strip(), _yaml(raw) if raw.strip() else raw
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Read a flat or nested YAML parameter file into flat dotted keys (not validated)."""
     with open(path, encoding="utf-8") as fh:
-        tree = yaml.safe_load(fh) or {}
+        tree = _yaml(fh) or {}
     if not isinstance(tree, Mapping):
         raise ConfigError(f"{path}: expected a mapping of parameters at the top level")
     return flatten(tree)
@@ -253,3 +269,43 @@ def analysis_layout(config: Mapping[str, Any]) -> dict[str, float]:
         "window_end": config["solver.distance"],
         "sustained_window": config["analysis.sustained_window"],
     }
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """A study grid file (``config/table3.yaml``, ``config/table5.yaml``).
+
+    ``config``: validated base configuration (the file's ``base`` plus its ``config``);
+    ``axes``: ordered ``{key: [values]}`` (rows first); ``paper``: the paper's classes as
+    rows x columns; ``run``: extra run layout (e.g. ``duration`` in s of travel).
+    """
+
+    config: dict
+    axes: dict
+    paper: list
+    run: dict
+
+    def cases(self) -> Iterator[tuple[tuple[int, ...], dict[str, Any]]]:
+        """Each cell's indices and its validated configuration."""
+        import itertools
+        keys = list(self.axes)
+        for idx in itertools.product(*(range(len(v)) for v in self.axes.values())):
+            cell = {k: self.axes[k][i] for k, i in zip(keys, idx)}
+            if "duration" in self.run and "vehicle.speed" in {**self.config, **cell}:
+                speed = cell.get("vehicle.speed", self.config["vehicle.speed"])
+                cell["solver.distance"] = speed * self.run["duration"]
+            yield idx, validate({**self.config, **cell})
+
+
+def load_grid(path: str | Path) -> GridSpec:
+    """Read a grid file: base parameter file (relative to it), overrides, axes, paper classes."""
+    path = Path(path)
+    with open(path, encoding="utf-8") as fh:
+        tree = _yaml(fh)
+    base = read_yaml(path.parent / tree["base"]) if tree.get("base") else {}
+    config = validate({**base, **flatten(tree.get("config", {}))})
+    axes = dict(tree["grid"])
+    for key in axes:
+        if key not in SCHEMA:
+            raise ConfigError(f"{path}: unknown grid parameter {key!r}")
+    return GridSpec(config, axes, tree.get("paper", []), dict(tree.get("run", {})))
