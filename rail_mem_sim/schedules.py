@@ -87,7 +87,7 @@ def _values(raw: Any, where: str) -> dict[str, Any]:
 
 def _grid_cases(table: str) -> tuple[list[Case], dict[str, Any]]:
     from rail_mem_sim.study import grid_configs  # the study's own expansion: one source of truth
-    labels, configs = grid_configs(table, {})
+    labels, configs = grid_configs(table)
     cases = [Case(dict(label), {k: v for k, v in cfg.items() if k not in FIXED_KEYS})
              for label, cfg in zip(labels, configs, strict=True)]
     fixed = {k: configs[0][k] for k in FIXED_KEYS} if configs else {}

@@ -123,7 +123,7 @@ class SimNode(Node):
         return SetParametersResult(successful=True)
 
     def _apply_change(self, params) -> None:
-        changes = model_values(params)
+        changes = {k: v for k, v in model_values(params).items() if v != self.config[k]}
         for p in params:
             if p.name == 'real_time_factor':
                 self.pacer.rtf = float(p.value)

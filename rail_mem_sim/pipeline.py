@@ -1,0 +1,178 @@
+"""rail-mem-pipeline: simulate a schedule, record it to an MCAP bag and analyse the bag.
+
+Starts recorder_node, sim_node and param_node as separate processes (talking over DDS on
+this machine), runs the schedule to its end, stops the nodes cleanly (the recorder closes the
+bag), then runs ``rail-mem-analyze`` on the bag and prints its DAF table. Exit code 0 when
+every stage succeeded; otherwise the code of the first stage that failed, with its message.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+PROG = 'rail-mem-pipeline'
+_STAGE_TIMEOUT_S = 20.0
+
+
+class PipelineError(RuntimeError):
+    """A stage failed; the message says which and why."""
+
+
+def _command(name: str) -> list[str]:
+    path = shutil.which(name)
+    if path is None:
+        raise PipelineError(f'{name} is not on PATH: source env.sh (or install/setup.bash) first')
+    return [path]
+
+
+def _say(text: str) -> None:
+    print(f'[{PROG}] {text}', file=sys.stderr, flush=True)
+
+
+class Stage:
+    """One node process with its log file; stopped by SIGINT, killed only as a last resort."""
+
+    def __init__(self, name: str, args: Sequence[str], log_dir: Path, echo: bool = False) -> None:
+        self.name = name
+        self.log_path = log_dir / f'{name}.log'
+        self._log = open(self.log_path, 'w', encoding='utf-8')
+        out = None if echo else self._log
+        self.process = subprocess.Popen(_command(name) + list(args), stdout=out, stderr=out,
+                                        stdin=subprocess.DEVNULL, env=os.environ.copy())
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def stop(self, timeout: float = _STAGE_TIMEOUT_S) -> int:
+        if self.alive():
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                _say(f'{self.name} did not stop within {timeout:g} s after SIGINT; killing it')
+                self.process.kill()
+                self.process.wait()
+        self._log.close()
+        return self.process.returncode
+
+    def tail(self, lines: int = 15) -> str:
+        self._log.flush()
+        text = self.log_path.read_text(encoding='utf-8', errors='replace').splitlines()
+        return '\n'.join(text[-lines:])
+
+
+def _wait_for_graph(recorder: Stage, sim: Stage, timeout: float) -> None:
+    """Block until the recorder subscribes to, and sim_node publishes, the contact stream."""
+    import rclpy  # only here: --help must work without a ROS environment
+    rclpy.init()
+    node = rclpy.create_node('rail_mem_pipeline_watch')
+    try:
+        deadline = time.monotonic() + timeout
+        while True:
+            for stage in (recorder, sim):
+                if not stage.alive():
+                    raise PipelineError(f'{stage.name} exited early (code {stage.process.returncode}):\n'
+                                        f'{stage.tail()}')
+            if (node.get_subscriptions_info_by_topic('/contact/state')
+                    and node.get_publishers_info_by_topic('/contact/state')):
+                return
+            if time.monotonic() > deadline:
+                raise PipelineError(f'recorder and sim_node did not meet on /contact/state within '
+                                    f'{timeout:g} s (same ROS_DOMAIN_ID? ROS_AUTOMATIC_DISCOVERY_RANGE?)')
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def run(options: argparse.Namespace) -> int:
+    bag = Path(options.bag)
+    if bag.exists():
+        raise PipelineError(f'bag path {bag} already exists: choose a new --bag (nothing was overwritten)')
+    out_dir = Path(options.out) if options.out else bag.with_name(bag.name + '_analysis')
+    log_dir = out_dir / 'logs'
+    log_dir.mkdir(parents=True, exist_ok=True)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    started = time.monotonic()
+    sim_params = ['--ros-args', '-p', 'start_paused:=true',
+                  '-p', f'real_time_factor:={options.real_time_factor}',
+                  '-p', f'rate_hz:={options.rate_hz}']
+    if options.params_file:
+        sim_params += ['--params-file', options.params_file]
+    stages: list[Stage] = []
+    try:
+        recorder = Stage('recorder_node', ['--bag', str(bag)], log_dir)
+        stages.append(recorder)
+        sim = Stage('sim_node', sim_params, log_dir)
+        stages.append(sim)
+        _say(f'recording to {bag}; logs in {log_dir}')
+        _wait_for_graph(recorder, sim, options.wait)
+        _say(f'running schedule {options.schedule}')
+        scheduler = Stage('param_node', ['--schedule', options.schedule, '--wait', str(options.wait)],
+                          log_dir, echo=True)
+        stages.append(scheduler)
+        code = scheduler.process.wait()
+        if code != 0:
+            raise PipelineError(f'param_node failed with exit code {code}: {scheduler.tail()}')
+    finally:
+        # sim_node first, so that the recorder still receives its last messages.
+        for stage in reversed(stages):
+            if stage.name != 'recorder_node':
+                stage.stop()
+        time.sleep(0.5)
+        for stage in stages:
+            if stage.name == 'recorder_node':
+                code = stage.stop()
+                _say(f'recorder: {stage.tail(3).strip()}')
+                if code != 0:
+                    raise PipelineError(f'recorder_node failed with exit code {code}: {stage.tail()}')
+    _say(f'simulation and recording took {time.monotonic() - started:.1f} s; analysing {bag}')
+    analysis = subprocess.run(_command('rail-mem-analyze') + [str(bag), '--out', str(out_dir),
+                              '--json', str(out_dir / 'table.json')], stdin=subprocess.DEVNULL)
+    if analysis.returncode != 0:
+        raise PipelineError(f'rail-mem-analyze failed with exit code {analysis.returncode}')
+    _say(f'done in {time.monotonic() - started:.1f} s: bag {bag}, tables and plots in {out_dir}')
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument('--schedule', default='table5',
+                   help='param_node schedule: a name in config/schedules or a YAML file (default table5)')
+    p.add_argument('--bag', required=True, help='bag directory to create (must not exist)')
+    p.add_argument('--out', help='directory for tables, plots and node logs (default BAG_analysis)')
+    p.add_argument('--real-time-factor', type=float, default=0.0,
+                   help='sim_node real_time_factor; 0 (default) runs as fast as possible')
+    p.add_argument('--rate-hz', type=float, default=100.0, help='sim_node rate_hz (default 100)')
+    p.add_argument('--params-file', help='ROS parameters file for sim_node')
+    p.add_argument('--wait', type=float, default=30.0,
+                   help='seconds to wait for the nodes to come up (default 30)')
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    options = build_parser().parse_args(argv)
+    if options.real_time_factor < 0.0 or options.real_time_factor != options.real_time_factor:
+        print(f'{PROG}: --real-time-factor {options.real_time_factor} must be >= 0 (0 = as fast as possible)',
+              file=sys.stderr)
+        return 2
+    try:
+        return run(options)
+    except PipelineError as err:
+        print(f'{PROG}: {err}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f'{PROG}: interrupted; the nodes were stopped and the bag closed', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())
