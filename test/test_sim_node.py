@@ -2,16 +2,15 @@
 from __future__ import annotations
 
 import signal
+from pathlib import Path
 
 import pytest
 
 rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
 
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from std_msgs.msg import Bool  # noqa: E402
-
 from ros_harness import TOPICS, Probe, stamp_seconds, start_node, stop  # noqa: E402
-from rail_mem_sim_msgs.msg import ContactState, SimStatus  # noqa: E402
+
+CONFIG = Path(__file__).resolve().parent.parent / 'config'
 
 # A run long enough not to end during a test: 2 km at 90 m/s is 22 s of simulated time.
 LONG_RUN = {'solver.distance': 2000.0}
@@ -165,3 +164,35 @@ def test_sigint_exits_cleanly(probe):
     assert stop(process, signal.SIGINT) == 0
     output = process.stdout.read()
     assert 'Traceback' not in output, output
+
+
+def test_params_file_and_config_file_set_the_model(probe, tmp_path):
+    params = tmp_path / 'params.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    config_file: "%s"\n'
+                      '    irregularity:\n      amplitude: 0.0002\n'
+                      % (CONFIG / 'typical_car.yaml'))
+    process = start_node('sim_node', '--ros-args', '--params-file', str(CONFIG / 'sim_node.yaml'),
+                         '--params-file', str(params))
+    try:
+        probe.wait_ready()
+        assert probe.get_remote('vehicle.car_body_mass') == 5500.0      # from the config file
+        assert probe.get_remote('irregularity.amplitude') == 0.0002     # the params file wins
+        assert probe.get_remote('rate_hz') == 100.0
+        probe.wait_for(lambda: probe.messages['sim/run_info'], 5.0, 'RunInfo (transient local)')
+        info = probe.messages['sim/run_info'][-1]
+        assert info.irregularity_amplitude == 0.0002
+        # W = (m_c + m_b + m_w) g with the preset's masses.
+        assert info.static_load == pytest.approx((5500.0 + 600.0 + 940.0) * 9.81, rel=1e-12)
+    finally:
+        assert stop(process) == 0
+
+
+@pytest.mark.parametrize('override, expected', [
+    ('vehicle.speed:=-3.0', 'vehicle.speed'),
+    ('foundation.stiffness:=0.0', 'foundation.stiffness'),
+])
+def test_bad_start_up_value_is_a_clear_error(override, expected):
+    process = start_node('sim_node', '--ros-args', '-p', override)
+    output, _ = process.communicate(timeout=30)
+    assert process.returncode == 2, output
+    assert expected in output and 'Traceback' not in output, output

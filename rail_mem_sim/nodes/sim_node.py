@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -24,7 +25,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 
-from rail_mem_sim.model.params import SCHEMA, ConfigError, defaults, validate
+from rail_mem_sim.model.params import SCHEMA, ConfigError, defaults, load_config, validate
 from rail_mem_sim.model.solver import TrackVehicleModel
 from rail_mem_sim.nodes.pacing import StepPacer
 from rail_mem_sim.nodes.ros_params import declare_model_parameters, model_values, yaml_text
@@ -57,7 +58,6 @@ class SimNode(Node):
     def __init__(self) -> None:
         super().__init__('sim_node')
         self._declare_node_parameters()
-        declare_model_parameters(self, defaults())
         self.config = self._validated_startup_config()
         self.run_id, self.revision, self.clock_offset = 0, 0, 0.0
         self.paused = bool(self.get_parameter('start_paused').value)
@@ -77,7 +77,6 @@ class SimNode(Node):
 
     # --- set-up ----------------------------------------------------------------------------
     def _declare_node_parameters(self) -> None:
-        from rcl_interfaces.msg import FloatingPointRange
         self.declare_parameter('rate_hz', 100.0, ParameterDescriptor(
             description='Timer rate of the simulation loop and of publishing [Hz]',
             floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1000.0, step=0.0)],
@@ -90,14 +89,23 @@ class SimNode(Node):
         self.declare_parameter('start_paused', False, ParameterDescriptor(
             description='Start with the simulation paused (resume with sim/pause false)',
             read_only=True))
+        self.declare_parameter('config_file', '', ParameterDescriptor(
+            description='Model YAML (e.g. config/typical_car.yaml) giving the defaults of the model '
+                        'parameters; ROS parameters set by name override it. Empty: config/default.yaml values',
+            read_only=True))
         self.rate_hz = float(self.get_parameter('rate_hz').value)
 
     def _validated_startup_config(self) -> dict[str, Any]:
-        values = model_values(self.get_parameters(list(SCHEMA)))
+        """Model configuration: config_file (or the defaults), then ROS parameter overrides."""
+        config_file = self.get_parameter('config_file').value
         try:
-            return validate(values)
-        except ConfigError as err:
-            # A bad params file is a start-up error the user must fix: say what and stop.
+            base = load_config(config_file) if config_file else defaults()
+            declare_model_parameters(self, base)
+            return validate(model_values(self.get_parameters(list(SCHEMA))))
+        except (ConfigError, OSError) as err:
+            # A bad params or config file is a start-up error the user must fix: say what and stop.
+            raise SystemExit(f'sim_node: invalid configuration: {err}') from None
+        except (InvalidParameterValueException, InvalidParameterTypeException) as err:
             raise SystemExit(f'sim_node: invalid parameter: {err}') from None
 
     def _make_interfaces(self) -> None:
@@ -304,16 +312,21 @@ def main(args=None) -> None:
               'model parameter of config/default.yaml (see `rail-mem-study run --help`).')
         return
     rclpy.init(args=args)
-    node = None
+    node, code = None, 0
     try:
         node = SimNode()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except SystemExit as err:  # a start-up configuration error: its message, no traceback
+        print(err, file=sys.stderr)
+        code = 2
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    if code:
+        sys.exit(code)
 
 
 if __name__ == '__main__':
