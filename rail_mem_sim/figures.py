@@ -1,0 +1,151 @@
+"""PNG plots in the manner of the paper's Figures 3-7 (matplotlib, Agg backend, no display).
+
+- Figs 3 and 4: rail deflection at the contact point against N = v t / lambda, Hertz against
+  linearised contact at 90 m/s on a uniform track, moderate (2 mm) and severe (4 mm) amplitude.
+- Fig 5: dynamic amplification factor against the stiffness ratio n, one line per amplitude
+  of the Table 5 grid.
+- Figs 6 and 7: contact force against x - x0 near the transition, one line per n, for the
+  smallest and largest amplitude of the Table 5 grid that lose contact in the paper.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+from rail_mem_sim import study  # noqa: E402
+from rail_mem_sim.model.params import validate  # noqa: E402
+
+#: Amplitudes (m) of the uniform-track contact comparison: the paper's moderate and severe.
+CONTACT_AMPLITUDES = {"fig3": 2.0e-3, "fig4": 4.0e-3}
+CONTACT_SPEED = 90.0
+#: Wavelengths shown in the zoomed panel of Figs 3 and 4 (ramp-in and first losses of contact).
+CONTACT_ZOOM_CYCLES = 12.0
+#: Table 5 amplitudes (m) of the force-near-transition plots.
+TRANSITION_AMPLITUDES = {"fig6": 1.0e-4, "fig7": 5.0e-4}
+#: Window of travel around x0 shown in Figs 6 and 7 (m).
+TRANSITION_WINDOW = (-5.0, 20.0)
+DPI = 120
+
+
+def _figure(title: str, xlabel: str, ylabel: str):
+    fig, ax = plt.subplots(figsize=(9.0, 4.5), constrained_layout=True)
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    return fig, ax
+
+
+def _save(fig, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def contact_comparison(change: study.BaseChange, jobs: int) -> list[dict[str, Any]]:
+    """The Table 3 cases of :data:`CONTACT_AMPLITUDES` at 90 m/s, with Hertz and linear contact."""
+    cases, configs = study.grid_configs("table3", change)
+    chosen = [(case, cfg) for case, cfg in zip(cases, configs)
+              if np.isclose(case["speed_m_s"], CONTACT_SPEED)
+              and any(np.isclose(case["amplitude_m"], a) for a in CONTACT_AMPLITUDES.values())]
+    runs = [(case, validate({**cfg, "contact.model": law}))
+            for case, cfg in chosen for law in ("hertz", "linear")]
+    results = study.run_cases([cfg for _, cfg in runs], jobs, "figures 3-4",
+                              ("time", "rail_deflection_contact", "in_contact"))
+    return [{"case": case, "config": cfg, **res} for (case, cfg), res in zip(runs, results)]
+
+
+def plot_contact_comparison(runs: Sequence[Mapping[str, Any]], amplitude: float,
+                            path: Path) -> Path:
+    """Rail deflection at the contact point against N = v t / lambda, Hertz vs linearised.
+
+    Top: the whole run; bottom: the first :data:`CONTACT_ZOOM_CYCLES` wavelengths, with the
+    steps where the Hertz wheel has lost contact shaded.
+    """
+    fig, (full, zoom) = plt.subplots(2, 1, figsize=(8.0, 7.0), constrained_layout=True)
+    fig.suptitle(f"Rail deflection at the contact point, a = {amplitude * 1e3:g} mm, "
+                 f"v = {CONTACT_SPEED:g} m/s, uniform track")
+    for run in runs:
+        if not np.isclose(run["case"]["amplitude_m"], amplitude):
+            continue
+        cfg, arr, s = run["config"], run["arrays"], run["summary"]
+        cycles = cfg["vehicle.speed"] * arr["time"] / cfg["irregularity.wavelength"]
+        deflection = 1e3 * arr["rail_deflection_contact"]
+        if cfg["contact.model"] == "hertz":
+            style = dict(color="tab:red", lw=1.0, zorder=3,
+                         label=f"Hertz contact (class {s['jump_class']}, DAF {s['daf']:.2f})")
+            lost = ~np.asarray(arr["in_contact"], dtype=bool)
+            zoom.fill_between(cycles, 0, 1, where=lost, color="0.85", step="mid",
+                              transform=zoom.get_xaxis_transform(), label="Hertz wheel airborne")
+        else:
+            style = dict(color="tab:blue", lw=0.9, ls="--",
+                         label=f"linearised contact (DAF {s['daf']:.2f})")
+        full.plot(cycles, deflection, **style)
+        zoom.plot(cycles, deflection, **style)
+    zoom.set_xlim(0.0, CONTACT_ZOOM_CYCLES)
+    for ax, what in ((full, "whole run"), (zoom, f"first {CONTACT_ZOOM_CYCLES:g} wavelengths")):
+        ax.set_title(what, fontsize="medium")
+        ax.set_xlabel("N = v t / λ")
+        ax.set_ylabel("rail deflection (mm, + down)")
+        ax.grid(True, alpha=0.3)
+        ax.invert_yaxis()  # downward deflection drawn downward
+    zoom.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    return _save(fig, path)
+
+
+def plot_daf_vs_ratio(cells: Sequence[Mapping[str, Any]], path: Path) -> Path:
+    """DAF against the stiffness ratio n, one line per amplitude (log-2 axis in n)."""
+    fig, ax = _figure("Dynamic amplification factor near the transition, v = 90 m/s",
+                      "stiffness ratio n = k2 / k1", "DAF = max contact force / W")
+    for amplitude in sorted({c["amplitude_m"] for c in cells}):
+        row = sorted((c["stiffness_ratio"], c["daf"]) for c in cells
+                     if c["amplitude_m"] == amplitude)
+        ax.plot(*zip(*row), marker="o", label=f"a = {amplitude * 1e3:g} mm")
+    ax.set_xscale("log", base=2)
+    ax.set_xticks(sorted({c["stiffness_ratio"] for c in cells}))
+    ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.legend()
+    return _save(fig, path)
+
+
+def plot_force_near_transition(runs: Sequence[Mapping[str, Any]], amplitude: float,
+                               path: Path) -> Path:
+    """Contact force against x - x0 in :data:`TRANSITION_WINDOW`, one line per n."""
+    fig, ax = _figure(f"Contact force near the transition, a = {amplitude * 1e3:g} mm, "
+                      f"v = 90 m/s", "x − x0 (m)", "contact force / W")
+    lo, hi = TRANSITION_WINDOW
+    for run in sorted(runs, key=lambda r: r["case"]["stiffness_ratio"]):
+        if not np.isclose(run["case"]["amplitude_m"], amplitude):
+            continue
+        rel = run["arrays"]["position"] - run["config"]["transition.position"]
+        keep = (rel >= lo) & (rel <= hi)
+        s = run["summary"]
+        ax.plot(rel[keep], run["arrays"]["contact_force"][keep] / s["static_load_N"], lw=0.9,
+                label=f"n = {run['case']['stiffness_ratio']:g} (class {s['jump_class']})")
+    ax.axvline(0.0, color="k", lw=0.8, ls=":", label="transition x0")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    return _save(fig, path)
+
+
+def make_all(out: Path, change: study.BaseChange, jobs: int) -> list[Path]:
+    """Run the cases and write every figure into ``out``; the paths written."""
+    out.mkdir(parents=True, exist_ok=True)
+    runs = contact_comparison(change, jobs)
+    paths = [plot_contact_comparison(runs, a, out / f"{name}_rail_deflection_a{a * 1e3:g}mm.png")
+             for name, a in CONTACT_AMPLITUDES.items()]
+    cases, configs = study.grid_configs("table5", change)
+    results = study.run_cases(configs, jobs, "figures 5-7", ("position", "contact_force"))
+    cells = study.table_cells("table5", cases, [r["summary"] for r in results])
+    paths.append(plot_daf_vs_ratio(cells, out / "fig5_daf_vs_stiffness_ratio.png"))
+    transition_runs = [{"case": c, "config": cfg, **r}
+                       for c, cfg, r in zip(cases, configs, results)]
+    paths += [plot_force_near_transition(transition_runs, a,
+                                         out / f"{name}_force_near_transition_a{a * 1e3:g}mm.png")
+              for name, a in TRANSITION_AMPLITUDES.items()]
+    return paths

@@ -1,0 +1,78 @@
+"""Lay cell results out as the paper's tables: Markdown, CSV and JSON.
+
+A *cell* is a mapping with the keys of :data:`CELL_FIELDS`: the case (``amplitude_m``,
+``speed_m_s``, ``stiffness_ratio``), the model's result (``jump_class``, ``jump_count``,
+``daf``) and the paper's class (``paper_class``, None where the paper publishes none). The
+study CLI and the bag analysis both build cells and hand them here; this module imports
+neither the model nor ROS.
+"""
+from __future__ import annotations
+
+import csv
+import io
+from typing import Any, Iterable, Mapping, Sequence
+
+CELL_FIELDS = ("amplitude_m", "speed_m_s", "stiffness_ratio",
+               "jump_class", "jump_count", "daf", "paper_class")
+
+#: How a table's columns are labelled, by the case field that varies along them.
+COLUMN_LABELS = {
+    "speed_m_s": lambda v: f"{v:g} m/s",
+    "stiffness_ratio": lambda n: f"n={n:g}",
+}
+
+
+def is_match(cell: Mapping[str, Any]) -> bool:
+    """True when the paper publishes a class for the cell and the model's class equals it."""
+    return cell["paper_class"] is not None and str(cell["jump_class"]) == str(cell["paper_class"])
+
+
+def match_count(cells: Iterable[Mapping[str, Any]]) -> tuple[int, int]:
+    """``(matches, total)`` over the cells that have a published class."""
+    published = [c for c in cells if c["paper_class"] is not None]
+    return sum(map(is_match, published)), len(published)
+
+
+def to_json(cells: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """``{"cells": [...], "matches": k, "total": m}`` with the fields of :data:`CELL_FIELDS`."""
+    matches, total = match_count(cells)
+    return {"cells": [{f: c[f] for f in CELL_FIELDS} for c in cells],
+            "matches": matches, "total": total}
+
+
+def to_csv(cells: Sequence[Mapping[str, Any]]) -> str:
+    """One row per cell, the columns of :data:`CELL_FIELDS` (paper_class empty if unpublished)."""
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=CELL_FIELDS, extrasaction="ignore",
+                            lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(cells)
+    return out.getvalue()
+
+
+def _cell_text(cell: Mapping[str, Any]) -> str:
+    text = f"{cell['jump_class']} / {cell['paper_class'] or '–'} ({cell['daf']:.2f})"
+    # Bold marks a published cell the model does not reproduce.
+    return text if is_match(cell) or cell["paper_class"] is None else f"**{text}**"
+
+
+def to_markdown(cells: Sequence[Mapping[str, Any]], column: str) -> str:
+    """The paper's layout: a row per amplitude, a column per value of ``column``.
+
+    Each entry reads ``model / paper (DAF)``; a mismatch is set in bold. The last line gives
+    the match count.
+    """
+    amplitudes = sorted({c["amplitude_m"] for c in cells})
+    values = sorted({c[column] for c in cells})
+    by_case = {(c["amplitude_m"], c[column]): c for c in cells}
+    label = COLUMN_LABELS[column]
+    lines = ["| amplitude | " + " | ".join(label(v) for v in values) + " |",
+             "|---" * (len(values) + 1) + "|"]
+    for a in amplitudes:
+        entries = [_cell_text(by_case[a, v]) if (a, v) in by_case else "" for v in values]
+        lines.append(f"| {a * 1e3:g} mm | " + " | ".join(entries) + " |")
+    matches, total = match_count(cells)
+    lines.append("")
+    lines.append(f"Entries: model class / paper class (model DAF); bold = mismatch. "
+                 f"Matches: {matches}/{total}.")
+    return "\n".join(lines)
