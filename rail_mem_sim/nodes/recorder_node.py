@@ -1,0 +1,197 @@
+"""recorder_node: record the simulator's topics into a rosbag2 bag with MCAP storage.
+
+Subscribes (reliable, deep queues) to the topic list, takes every message as the CDR bytes that
+arrived (``raw`` subscriptions: no deserialise/serialise round trip, so the bag holds exactly
+what was published) and writes them through :mod:`rail_mem_sim.bagio`, stamped with the
+receive time. The QoS each topic's publishers offer is stored in the bag.
+
+The bag is closed completely on SIGINT and SIGTERM. The pending MCAP chunk is flushed to disk
+every ``flush_period`` seconds and whenever it reaches ``chunk_kb``, so after a SIGKILL at most
+the messages of that last interval are lost; ``rail-mem-analyze recover BAG`` repairs the rest.
+On exit the messages received per topic are printed.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import time
+from datetime import datetime
+from typing import Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
+                       qos_profile_parameter_events)
+from rclpy.utilities import remove_ros_args
+
+from rail_mem_sim import bagio
+
+#: The simulator's topics and their types (sim_node's topic contract).
+SIM_TOPICS = {
+    'rail/deflection': 'rail_mem_sim_msgs/msg/RailDeflection',
+    'vehicle/state': 'rail_mem_sim_msgs/msg/VehicleState',
+    'contact/state': 'rail_mem_sim_msgs/msg/ContactState',
+    'contact/jumping': 'std_msgs/msg/Bool',
+    'sim/status': 'rail_mem_sim_msgs/msg/SimStatus',
+    'sim/run_info': 'rail_mem_sim_msgs/msg/RunInfo',
+    '/clock': 'rosgraph_msgs/msg/Clock',
+    '/parameter_events': 'rcl_interfaces/msg/ParameterEvent',
+}
+#: Topics published transient-local: subscribe the same way to receive what came before us.
+LATCHED_TOPICS = ('sim/run_info',)
+
+
+def message_class(msgtype: str):
+    """The rosidl Python class of ``pkg/msg/Name``."""
+    package, _, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def stored_qos(profile: QoSProfile):
+    """An rclpy QoS profile as the bag stores it."""
+    return bagio.make_qos(
+        reliability=profile.reliability.name, durability=profile.durability.name,
+        history=profile.history.name, depth=profile.depth,
+        deadline_ns=profile.deadline.nanoseconds or None,
+        lifespan_ns=profile.lifespan.nanoseconds or None,
+        liveliness=profile.liveliness.name,
+        lease_ns=profile.liveliness_lease_duration.nanoseconds or None,
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
+
+
+class RecorderNode(Node):
+    """Subscribe to a list of topics and write every message into one bag."""
+
+    def __init__(self, options: argparse.Namespace) -> None:
+        super().__init__('recorder_node')
+        self.queue_depth = int(self.declare_parameter('queue_depth', options.queue_depth).value)
+        topics = list(self.declare_parameter('topics', options.topics).value)
+        flush_period = float(self.declare_parameter('flush_period', options.flush_period).value)
+        self.bag = bagio.BagWriter(
+            options.bag, split_bytes=int(options.split_size * 1e6),
+            split_seconds=options.split_duration, chunk_bytes=int(options.chunk_kb * 1024))
+        self.received: dict[str, int] = {}
+        self.types: dict[str, str] = {}
+        self.waiting: list[str] = []
+        self.streams = []
+        for topic in topics:
+            self._subscribe_or_wait(topic)
+        self.create_timer(flush_period, self.bag.flush)
+        if self.waiting:
+            self.create_timer(0.5, self._resolve_waiting)
+        self.started = time.monotonic()
+        self.get_logger().info(
+            f'recording {len(topics)} topics into {self.bag.path} (chunk flushed every '
+            f'{flush_period:g} s or {options.chunk_kb:g} kB)')
+
+    # --- subscriptions -----------------------------------------------------------------------
+    def _subscribe_or_wait(self, topic: str) -> None:
+        name = self.resolve_topic_name(topic)
+        msgtype = SIM_TOPICS.get(topic) or SIM_TOPICS.get(name.lstrip('/')) or SIM_TOPICS.get(name)
+        if msgtype is None:
+            # Not one of the simulator's topics: take its type from the graph once it appears.
+            self.waiting.append(name)
+            return
+        self._subscribe(name, msgtype, self._qos_for(topic))
+
+    def _qos_for(self, topic: str) -> QoSProfile:
+        if topic == '/parameter_events':
+            return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(
+                self.queue_depth, qos_profile_parameter_events.depth),
+                reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        durability = (DurabilityPolicy.TRANSIENT_LOCAL if topic in LATCHED_TOPICS
+                      else DurabilityPolicy.VOLATILE)
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.queue_depth,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=durability)
+
+    def _subscribe(self, name: str, msgtype: str, qos: QoSProfile) -> None:
+        self.types[name] = msgtype
+        self.received[name] = 0
+        self.streams.append(self.create_subscription(
+            message_class(msgtype), name, lambda data, topic=name: self._on_message(topic, data),
+            qos, raw=True))
+
+    def _resolve_waiting(self) -> None:
+        known = dict(self.get_topic_names_and_types())
+        for name in [n for n in self.waiting if n in known]:
+            self.waiting.remove(name)
+            offered = [i.qos_profile for i in self.get_publishers_info_by_topic(name)]
+            latched = offered and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+            best_effort = any(q.reliability == ReliabilityPolicy.BEST_EFFORT for q in offered)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST, depth=self.queue_depth,
+                reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            self._subscribe(name, known[name][0], qos)
+            self.get_logger().info(f'found {name} ({known[name][0]}): recording it')
+
+    # --- the hot path ------------------------------------------------------------------------
+    def _on_message(self, topic: str, data: bytes) -> None:
+        stamp = time.time_ns()
+        if topic not in self.bag.topics:
+            offered = [stored_qos(i.qos_profile) for i in self.get_publishers_info_by_topic(topic)]
+            self.bag.add_topic(topic, self.types[topic], offered)
+        self.bag.write(topic, stamp, data)
+        self.received[topic] += 1
+
+    # --- the end -------------------------------------------------------------------------------
+    def finish(self) -> str:
+        """Close the bag; the per-topic counts as one line per topic."""
+        self.bag.close()
+        total = sum(self.received.values())
+        wall = time.monotonic() - self.started
+        lines = [f'recorder_node: {total} messages in {wall:.1f} s into {self.bag.path} '
+                 f'({len(self.bag.files)} file(s))']
+        lines += [f'  {topic}: {count}' for topic, count in sorted(self.received.items())]
+        return '\n'.join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Command-line options (ROS parameters of the same names override after --ros-args)."""
+    p = argparse.ArgumentParser(
+        prog='recorder_node', description=__doc__.split('\n\n')[0],
+        epilog='Example: recorder_node --bag bags/table5 --split-duration 60')
+    p.add_argument('--bag', default=datetime.now().strftime('bags/rail_mem_sim_%Y%m%d_%H%M%S'),
+                   help='bag directory to create; refused if it exists (default: %(default)s)')
+    p.add_argument('--topics', nargs='+', default=list(SIM_TOPICS),
+                   help='topics to record (default: the simulator topics, /clock and '
+                        '/parameter_events)')
+    p.add_argument('--split-size', type=float, default=0.0, metavar='MB',
+                   help='start a new MCAP file when the current one reaches MB megabytes (0: never)')
+    p.add_argument('--split-duration', type=float, default=0.0, metavar='S',
+                   help='start a new MCAP file every S seconds of recording (0: never)')
+    p.add_argument('--queue-depth', type=int, default=10000,
+                   help='subscription queue depth per topic (default: %(default)s)')
+    p.add_argument('--flush-period', type=float, default=0.5, metavar='S',
+                   help='flush the pending chunk to disk every S seconds (default: %(default)s)')
+    p.add_argument('--chunk-kb', type=float, default=bagio.DEFAULT_CHUNK_BYTES / 1024,
+                   help='flush the pending chunk when it reaches this size (default: %(default)s)')
+    return p
+
+
+def main(args=None) -> int:
+    """Entry point of ``recorder_node``."""
+    argv = remove_ros_args(sys.argv if args is None else args)[1:]
+    options = build_parser().parse_args(argv)
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = RecorderNode(options)
+        rclpy.spin(node)
+    except (bagio.BagError, OSError) as err:
+        print(f'recorder_node: {err}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            print(node.finish(), flush=True)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

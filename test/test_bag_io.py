@@ -1,0 +1,162 @@
+"""bagio and the analysis command without ROS: round trip, splits, recovery, bad bags.
+
+Bags are written here with rosbags-serialised messages of the real types, so these tests need
+neither rclpy nor DDS.
+"""
+import numpy as np
+import pytest
+from mcap_ros2.reader import read_ros2_messages
+from rosbags.highlevel import AnyReader
+
+from rail_mem_sim import analysis, bagio
+
+CS = 'rail_mem_sim_msgs/msg/ContactState'
+RI = 'rail_mem_sim_msgs/msg/RunInfo'
+
+
+def contact(tick, run_id=0, steps=10):
+    ts = bagio.typestore()
+    t = ts.types
+    first = tick * steps
+    idx = np.arange(first, first + steps, dtype=float)
+    msg = t[CS](header=t['std_msgs/msg/Header'](stamp=t['builtin_interfaces/msg/Time'](sec=tick, nanosec=5),
+                                               frame_id='track'),
+                run_id=run_id, first_step=first, static_load=31781.0, time=5e-4 * idx,
+                position=0.045 * idx, contact_force=30000.0 + idx, indentation=1e-6 * idx,
+                irregularity=-1e-4 * idx, in_contact=(idx.astype(int) % 4 != 0),
+                max_contact_force=30000.0 + idx[-1], episode_count=tick)
+    return ts.serialize_cdr(msg, CS)
+
+
+def run_info(run_id, distance):
+    ts = bagio.typestore()
+    names = ['solver.distance', 'transition.stiffness_ratio', 'irregularity.amplitude']
+    msg = ts.types[RI](header=ts.types['std_msgs/msg/Header'](
+        stamp=ts.types['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=''),
+        run_id=run_id, revision=0, reason='start', static_load=31781.0, speed=90.0,
+        stiffness_ratio=2.0, transition_position=45.0, irregularity_amplitude=1e-4,
+        irregularity_wavelength=1.0, contact_model='hertz', parameter_names=names,
+        parameter_values=[repr(distance), '2.0', '0.0001'])
+    return ts.serialize_cdr(msg, RI)
+
+
+def write_bag(path, ticks, **kw):
+    writer = bagio.BagWriter(path, **kw)
+    writer.add_topic('/contact/state', CS, [bagio.make_qos(depth=200)])
+    for tick in range(ticks):
+        writer.write('/contact/state', 10**9 + tick * 10**7, contact(tick))
+    return writer
+
+
+def test_round_trip_with_splits_reads_the_same_in_both_readers(tmp_path):
+    writer = write_bag(tmp_path / 'bag', 300, split_seconds=1.0)
+    writer.close()
+    files = sorted(p.name for p in (tmp_path / 'bag').glob('*.mcap'))
+    assert files == ['bag_0.mcap', 'bag_1.mcap', 'bag_2.mcap']
+    with AnyReader([tmp_path / 'bag']) as reader:
+        msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
+        qos = reader.connections[0].ext.offered_qos_profiles[0]
+    assert [m.first_step for m in msgs] == [10 * i for i in range(300)]
+    assert qos.depth == 200 and qos.reliability.name == 'RELIABLE'
+    second = [m.ros_msg for f in files for m in read_ros2_messages(str(tmp_path / 'bag' / f))]
+    assert len(second) == 300
+    for a, b in zip(msgs, second):
+        assert list(a.contact_force) == list(b.contact_force)
+        assert list(a.in_contact) == list(b.in_contact)
+        assert (a.header.stamp.sec, a.header.frame_id) == (b.header.stamp.sec, b.header.frame_id)
+
+
+def test_schema_is_the_msg_file_text():
+    text, digest = bagio.message_definition(CS)
+    assert text.startswith(bagio.custom_definitions()[CS].rstrip('\n'))
+    assert '# Wheel-rail contact' in text and 'MSG: std_msgs/Header' in text
+    assert digest.startswith('RIHS01_')
+
+
+def test_existing_path_is_refused(tmp_path):
+    (tmp_path / 'bag').mkdir()
+    with pytest.raises(bagio.BagExistsError, match='exists already'):
+        bagio.BagWriter(tmp_path / 'bag')
+
+
+def test_unfinished_bag_is_read_and_recovered_up_to_the_last_flush(tmp_path):
+    writer = write_bag(tmp_path / 'bag', 120)
+    writer.flush()
+    for tick in range(120, 130):          # written but never flushed: lost with the process
+        writer.write('/contact/state', 10**9 + tick * 10**7, contact(tick))
+    reader = bagio.BagReader(tmp_path / 'bag')
+    assert not reader.complete and reader.message_count == 120
+    assert any('120 messages' in w for w in reader.warnings)
+    report = bagio.recover(tmp_path / 'bag')
+    assert report.recovered_messages == 120 and report.total_messages == 120
+    assert 'recovered 120 messages' in report.text()
+    with AnyReader([tmp_path / 'bag']) as r:
+        assert [c.msgcount for c in r.connections] == [120]
+    assert 'nothing to recover' in bagio.recover(tmp_path / 'bag').text()
+
+
+def test_analysis_reports_gap_naming_run_and_step(tmp_path, capsys):
+    writer = bagio.BagWriter(tmp_path / 'bag')
+    writer.add_topic('/sim/run_info', RI)
+    writer.add_topic('/contact/state', CS)
+    writer.write('/sim/run_info', 1, run_info(0, 1.0))
+    for tick in (0, 1, 3):
+        writer.write('/contact/state', 10 + tick, contact(tick))
+    writer.close()
+    assert analysis.main([str(tmp_path / 'bag')]) == analysis.EXIT_NO_RESULT
+    err = capsys.readouterr().err
+    assert 'run 0' in err and 'expected step 20, got step 30' in err
+
+
+def test_analysis_counts_only_complete_runs(tmp_path):
+    writer = bagio.BagWriter(tmp_path / 'bag')
+    writer.add_topic('/sim/run_info', RI)
+    writer.add_topic('/contact/state', CS)
+    writer.write('/sim/run_info', 1, run_info(0, 0.4))
+    for tick in range(2):                 # 20 steps, s up to 0.855 m >= 0.4 m: complete
+        writer.write('/contact/state', 10 + tick, contact(tick))
+    writer.write('/sim/run_info', 50, run_info(1, 90.0))
+    writer.write('/contact/state', 60, contact(0, run_id=1))  # stops early: partial
+    writer.close()
+    runs = analysis.analyze_bag(tmp_path / 'bag')
+    assert [r.complete for r in runs] == [True, False]
+    assert 'before solver.distance' in runs[1].problem
+    # The analysis hands the joined arrays to the study's summarize: same call, same result.
+    from rail_mem_sim.model.jumps import summarize
+    from rail_mem_sim.model.params import analysis_layout
+    arrays = runs[0].arrays
+    assert list(arrays['position']) == [0.045 * i for i in range(20)]
+    expected = summarize(arrays['position'], arrays['contact_force'], arrays['in_contact'],
+                         31781.0, analysis_layout(runs[0].config))
+    assert runs[0].summary['jump_class'] == expected['jump_class']
+
+
+@pytest.mark.parametrize('make, text', [
+    (lambda p: None, 'no such bag'),
+    (lambda p: p.mkdir(), 'neither metadata.yaml nor an .mcap'),
+    (lambda p: p.write_text('x'), 'not a bag directory'),
+])
+def test_analysis_rejects_missing_empty_and_non_bags(tmp_path, capsys, make, text):
+    make(tmp_path / 'bag')
+    assert analysis.main([str(tmp_path / 'bag')]) == analysis.EXIT_BAD_BAG
+    assert text in capsys.readouterr().err
+
+
+def test_analysis_rejects_a_foreign_bag(tmp_path, capsys):
+    writer = bagio.BagWriter(tmp_path / 'bag')
+    writer.add_topic('/chatter', 'std_msgs/msg/String')
+    writer.write('/chatter', 1, bagio.typestore().serialize_cdr(
+        bagio.typestore().types['std_msgs/msg/String'](data='hi'), 'std_msgs/msg/String'))
+    writer.close()
+    assert analysis.main([str(tmp_path / 'bag')]) == analysis.EXIT_BAD_BAG
+    assert 'no rail_mem_sim recording' in capsys.readouterr().err
+
+
+def test_truncated_mcap_is_read_up_to_the_damage_with_a_warning(tmp_path):
+    write_bag(tmp_path / 'bag', 50).close()
+    mcap = tmp_path / 'bag' / 'bag_0.mcap'
+    mcap.write_bytes(mcap.read_bytes()[:-100])
+    reader = bagio.BagReader(tmp_path / 'bag')
+    assert not reader.complete and reader.message_count == 50
+    assert any('bag_0.mcap is unfinished' in w for w in reader.warnings)
+    assert any('recover' in w for w in reader.warnings)

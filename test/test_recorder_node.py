@@ -1,0 +1,215 @@
+"""recorder_node in its own process against real rclpy publishers (and sim_node).
+
+A publisher process (test/bag_publisher.py) sends the real message types, numbered, at a
+fixed rate; recorder_node records them; the bag is read back by rosbags AnyReader and by
+mcap_ros2, and must hold every published message. Fault cases: SIGTERM gives a complete bag,
+SIGKILL an unfinished one from which `rail-mem-analyze recover` gets every message up to the
+recorder's last flush.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
+
+from mcap_ros2.reader import read_ros2_messages  # noqa: E402
+from rosbags.highlevel import AnyReader  # noqa: E402
+
+from rail_mem_sim import analysis, bagio  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+PUBLISHED_TOPICS = ('/contact/state', '/rail/deflection', '/vehicle/state', '/sim/status',
+                    '/contact/jumping', '/clock', '/sim/run_info')
+FLUSH_PERIOD = 0.1   # s: the recorder's chunk flush period in these tests
+
+
+@pytest.fixture(autouse=True)
+def _reap_processes():
+    """Stop every process a test started, also when the test fails half-way."""
+    yield
+    for proc in STARTED:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    STARTED.clear()
+
+
+STARTED = []
+
+
+def spawn(cmd, **kw):
+    proc = subprocess.Popen(cmd, **kw)
+    STARTED.append(proc)
+    return proc
+
+
+def killed_domain_env():
+    """Environment with a domain of its own for the SIGKILL test.
+
+    A participant killed with SIGKILL leaves Fast DDS state behind (observed: the next
+    recorder on that domain received no sim_node data), so the kill gets its own domain.
+    """
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(1 + (int(os.environ['ROS_DOMAIN_ID']) + 49) % 100)
+    return env
+
+
+def start_recorder(bag, *extra, env=None):
+    cmd = [sys.executable, '-m', 'rail_mem_sim.nodes.recorder_node', '--bag', str(bag),
+           '--flush-period', str(FLUSH_PERIOD), *extra]
+    log = open(Path(bag).parent / 'recorder.log', 'w')
+    proc = spawn(cmd, stdout=subprocess.PIPE, stderr=log, text=True, env=env)
+    proc.log_path = log.name
+    return proc
+
+
+def recorder_log(recorder):
+    return Path(recorder.log_path).read_text()
+
+
+def wait_ready(recorder, timeout=15.0):
+    """Wait for the recorder's start-up log line (its subscriptions exist from then on)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and 'recording' not in recorder_log(recorder):
+        assert recorder.poll() is None, recorder_log(recorder)
+        time.sleep(0.05)
+    assert 'recording' in recorder_log(recorder), 'recorder did not start'
+
+
+def publish(count, rate, *extra):
+    out = subprocess.run([sys.executable, str(HERE / 'bag_publisher.py'), str(count), str(rate),
+                          *extra], capture_output=True, text=True, timeout=60, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def stop(proc, sig=signal.SIGTERM):
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=20)
+    if hasattr(proc, 'log_path'):
+        err = recorder_log(proc)
+    return proc.returncode, out, err
+
+
+def counts_anyreader(bag):
+    with AnyReader([bag]) as reader:
+        counts = {}
+        for conn, _, raw in reader.messages():
+            reader.deserialize(raw, conn.msgtype)
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+        return counts, {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+
+
+def counts_mcap(bag):
+    counts, contact = {}, []
+    for f in sorted(Path(bag).glob('*.mcap')):
+        for m in read_ros2_messages(str(f)):
+            counts[m.channel.topic] = counts.get(m.channel.topic, 0) + 1
+            if m.channel.topic == '/contact/state':
+                contact.append(m.ros_msg)
+    return counts, contact
+
+
+@pytest.mark.filterwarnings('ignore::DeprecationWarning')
+def test_every_message_at_high_rate_reaches_a_complete_bag_read_by_two_readers(tmp_path):
+    bag = tmp_path / 'bag'
+    recorder = start_recorder(bag)
+    wait_ready(recorder)
+    report = publish(2000, 1000.0)   # 6 topics x 1000 ticks/s for 2 s: 12000 messages
+    time.sleep(0.5)
+    code, out, err = stop(recorder, signal.SIGTERM)
+    assert code == 0, err
+    published = {('/' + t.lstrip('/')): n for t, n in report['published'].items()}
+    first, qos = counts_anyreader(bag)
+    second, contact = counts_mcap(bag)
+    for topic in PUBLISHED_TOPICS:
+        assert first.get(topic) == published[topic], (topic, first, out)
+        assert second.get(topic) == published[topic]
+        assert f'{topic}: {published[topic]}' in out      # the recorder's own count
+    # Every field decoded, and equal to what the publisher built (see bag_publisher.contact).
+    assert [m.first_step for m in contact] == [20 * i for i in range(2000)]
+    last = contact[-1]
+    steps = range(1999 * 20, 2000 * 20)
+    assert list(last.contact_force) == [30000.0 + i for i in steps]
+    assert list(last.time) == [0.0005 * i for i in steps]
+    assert list(last.in_contact) == [i % 5 != 0 for i in steps]
+    assert (last.header.frame_id, last.episode_count, last.static_load) == ('track', 1999, 31781.25)
+    # The publishers' QoS as discovery reports it (DDS does not announce history or depth).
+    assert qos['/contact/state'][0].reliability.name == 'RELIABLE'
+    assert qos['/contact/state'][0].durability.name == 'VOLATILE'
+    assert qos['/sim/run_info'][0].durability.name == 'TRANSIENT_LOCAL'
+
+
+def test_sigkill_mid_run_leaves_a_bag_recover_repairs_up_to_the_last_flush(tmp_path, capsys):
+    bag = tmp_path / 'bag'
+    env = killed_domain_env()
+    recorder = start_recorder(bag, env=env)
+    wait_ready(recorder)
+    publisher = spawn([sys.executable, str(HERE / 'bag_publisher.py'), '3000', '500'],
+                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    time.sleep(3.0)                   # mid-run: the publisher needs about 6.5 s
+    killed_at = time.time_ns()
+    recorder.send_signal(signal.SIGKILL)
+    recorder.communicate(timeout=10)
+    publisher.terminate()
+    publisher.wait(timeout=10)
+    assert not (bag / 'metadata.yaml').exists()
+    assert analysis.main(['recover', str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert 'recovered' in out and 'unfinished' in out
+    with AnyReader([bag]) as reader:
+        conn = next(c for c in reader.connections if c.topic == '/contact/state')
+        stamps, steps = [], []
+        for _, stamp, raw in reader.messages(connections=[conn]):
+            stamps.append(stamp)
+            steps.append(reader.deserialize(raw, conn.msgtype).first_step)
+        total = reader.message_count
+    assert f'holds {total} messages' in out
+    # Nothing is missing before the last flush: the steps are an unbroken prefix ...
+    assert steps == [20 * i for i in range(len(steps))] and len(steps) > 300
+    # ... and only the last flush period (plus scheduling slack) before the kill is lost.
+    assert (killed_at - stamps[-1]) * 1e-9 < FLUSH_PERIOD + 0.4
+
+
+def test_existing_bag_path_is_refused(tmp_path):
+    (tmp_path / 'bag').mkdir()
+    recorder = start_recorder(tmp_path / 'bag')
+    recorder.communicate(timeout=20)
+    assert recorder.returncode == 2
+    assert 'exists already' in recorder_log(recorder)
+
+
+@pytest.mark.filterwarnings('ignore::DeprecationWarning')
+def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path):
+    pytest.importorskip('rail_mem_sim.nodes.sim_node')
+    from rail_mem_sim import study
+    from rail_mem_sim.model.params import load_config
+    overrides = {'solver.distance': 55.0, 'transition.stiffness_ratio': 4.0,
+                 'irregularity.amplitude': 5e-4}
+    bag = tmp_path / 'bag'
+    recorder = start_recorder(bag)
+    wait_ready(recorder)
+    sim = spawn([sys.executable, '-m', 'rail_mem_sim.nodes.sim_node', '--ros-args',
+                            '-p', 'start_paused:=true', '-p', 'real_time_factor:=0.0',
+                            *[a for k, v in overrides.items() for a in ('-p', f'{k}:={v}')]],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        subprocess.run([sys.executable, str(HERE / 'sim_driver.py')], check=True, timeout=60)
+    finally:
+        stop(sim, signal.SIGINT)
+    code, out, err = stop(recorder)
+    assert code == 0, err
+    runs = analysis.analyze_bag(bag)
+    assert [r.complete for r in runs] == [True]
+    direct = study.simulate(load_config(None, overrides), ('position', 'contact_force'))
+    assert runs[0].summary['jump_class'] == direct['summary']['jump_class']
+    assert runs[0].summary['daf'] == direct['summary']['daf']
+    assert list(runs[0].arrays['contact_force']) == list(direct['arrays']['contact_force'])
+    first, _ = counts_anyreader(bag)
+    second, _ = counts_mcap(bag)
+    assert first == second and first['/contact/state'] >= 1
