@@ -86,6 +86,14 @@ def test_bad_set_is_one_line_and_nonzero(capsys, setting, words):
     assert all(w.lower() in err.lower() for w in words)
 
 
+def test_broken_yaml_is_one_line(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("vehicle: [1,\n")
+    code, out, err = _run(capsys, "run", "--config", str(bad))
+    assert code != 0 and out == ""
+    assert len(err.strip().splitlines()) == 1 and str(bad) in err
+
+
 def test_module_entry_point_reports_without_traceback(tmp_path):
     missing = tmp_path / "missing.yaml"
     proc = subprocess.run([sys.executable, "-m", "rail_mem_sim.study", "run", "--config",
