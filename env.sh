@@ -6,6 +6,8 @@ if [ ! -f "$_rms_root/install/setup.bash" ] || [ ! -x "$_rms_root/.venv/bin/pyth
     echo "rail_mem_sim is not set up here yet: run $_rms_root/scripts/setup_env.sh first" >&2
     return 1 2>/dev/null || exit 1
 fi
+# The colcon and venv scripts read unset variables: relax `set -u` while sourcing them.
+case $- in *u*) _rms_nounset=1; set +u ;; *) _rms_nounset= ;; esac
 # shellcheck disable=SC1091
 . "$_rms_root/.venv/bin/activate"
 # ament_index finds the wheels' resources under the venv prefix.
@@ -22,4 +24,5 @@ case ":$PATH:" in
 esac
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
-unset _rms_root
+[ -n "$_rms_nounset" ] && set -u
+unset _rms_root _rms_nounset

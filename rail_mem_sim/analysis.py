@@ -58,10 +58,20 @@ class Run:
     summary: dict[str, Any] = field(default_factory=dict)
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
 
+    last_stamp: float = -math.inf                                     # of the last contact/state
+
+    @property
+    def effective_revisions(self) -> list[dict[str, Any]]:
+        """Revisions in force while steps were recorded: a change takes effect after its stamp,
+        so one made once the run had finished (stamp = the last step's) never shaped its data."""
+        live = [r for r in self.revisions if r['stamp'] < self.last_stamp]
+        return live or self.revisions[:1]
+
     @property
     def config(self) -> dict[str, Any]:
-        """The configuration of the run's last revision."""
-        return self.revisions[-1]['config'] if self.revisions else {}
+        """The configuration in force at the run's last recorded step."""
+        revisions = self.effective_revisions
+        return revisions[-1]['config'] if revisions else {}
 
     @property
     def case(self) -> dict[str, float]:
@@ -87,6 +97,10 @@ def _topic(name: str) -> str:
     return name.lstrip('/')
 
 
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
 def _run_config(info) -> dict[str, Any]:
     values = {n: yaml.safe_load(v) for n, v in zip(info.parameter_names, info.parameter_values)}
     return validate(values)
@@ -97,7 +111,7 @@ def _add_run_info(runs: dict[int, Run], bag: str, info) -> None:
     if any(r['revision'] == info.revision for r in run.revisions):
         return  # transient-local repeats of a revision already seen
     run.revisions.append({'revision': int(info.revision), 'reason': str(info.reason),
-                          'config': _run_config(info)})
+                          'stamp': _seconds(info.header.stamp), 'config': _run_config(info)})
     run.revisions.sort(key=lambda r: r['revision'])
 
 
@@ -114,6 +128,7 @@ def _add_contact(runs: dict[int, Run], bag: str, msg) -> None:
                        f'{first} ({abs(first - run.next_step)} steps)')
         return
     run.next_step = first + n
+    run.last_stamp = _seconds(msg.header.stamp)
     run.static_load = float(msg.static_load)
     run.chunks.append({f: np.asarray(getattr(msg, f)) for f in CONTACT_FIELDS})
 

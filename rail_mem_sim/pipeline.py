@@ -63,7 +63,8 @@ class Stage:
         return self.process.returncode
 
     def tail(self, lines: int = 15) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         text = self.log_path.read_text(encoding='utf-8', errors='replace').splitlines()
         return '\n'.join(text[-lines:])
 
@@ -82,6 +83,8 @@ def _wait_for_graph(recorder: Stage, sim: Stage, timeout: float) -> None:
                                         f'{stage.tail()}')
             if (node.get_subscriptions_info_by_topic('/contact/state')
                     and node.get_publishers_info_by_topic('/contact/state')):
+                # Discovery is seen here a moment before the two endpoints have matched.
+                time.sleep(0.5)
                 return
             if time.monotonic() > deadline:
                 raise PipelineError(f'recorder and sim_node did not meet on /contact/state within '

@@ -142,7 +142,8 @@ class SimNode(Node):
         self.config = validate({**self.config, **changes})
         applied, pending = [], []
         for name, value in changes.items():
-            if name in _SETTERS:
+            # A finished run cannot change any more: the new value shapes the next run only.
+            if name in _SETTERS and not self.model.finished:
                 getattr(self.model, _SETTERS[name])(value)
                 applied.append(f'{name}={value}')
             else:
