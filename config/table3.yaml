@@ -13,7 +13,4 @@ run:
 grid:
   irregularity.amplitude: [0.00005, 0.002, 0.004]   # m
   vehicle.speed: [50.0, 70.0, 90.0]                 # m/s
-paper:                        # rows: amplitudes, columns: speeds
-  - ["0", "0", "0"]
-  - ["0", "0", "S"]
-  - ["S", "S", "S"]
+# The paper's published classes for these cells: rail_mem_sim/model/paper.py (one source).

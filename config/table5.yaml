@@ -13,8 +13,4 @@ config:
 grid:
   irregularity.amplitude: [0.00005, 0.0001, 0.0003, 0.0005]   # m
   transition.stiffness_ratio: [1.0, 2.0, 4.0, 8.0, 16.0]       # -
-paper:                        # rows: amplitudes, columns: stiffness ratios
-  - ["0", "0", "0", "0", "0"]
-  - ["0", "0", "0", "2", "S"]
-  - ["0", "0", "0", "S", "S"]
-  - ["0", "0", "1", "S", "S"]
+# The paper's published classes for these cells: rail_mem_sim/model/paper.py (one source).

@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
-import yaml
 
 from rail_mem_sim import tables
 from rail_mem_sim.model import paper
@@ -174,7 +173,7 @@ def grid_configs(table: str, change: BaseChange = BaseChange()) -> tuple[list[di
               if k.startswith("config.")}
     user = read_yaml(change.config_file) if change.config_file else {}
     base = {**spec.config, **user, **layout, **dict(map(parse_override, change.overrides))}
-    spec = GridSpec(validate(base), spec.axes, spec.paper, spec.run)
+    spec = GridSpec(validate(base), spec.axes, spec.run)
     configs = [config for _, config in spec.cases()]
     cases = [{"amplitude_m": c["irregularity.amplitude"], "speed_m_s": c["vehicle.speed"],
               "stiffness_ratio": c["transition.stiffness_ratio"]} for c in configs]
@@ -326,9 +325,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
     except OSError as exc:
         print(f"{PROG}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
-    except yaml.YAMLError as exc:
-        print(f"{PROG}: error: not a readable YAML file: {' '.join(str(exc).split())}",
-              file=sys.stderr)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130

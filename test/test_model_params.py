@@ -17,7 +17,7 @@ def test_default_yaml_equals_schema_defaults():
 def test_grid_files_load():
     assert len(list(load_grid(CONFIG / "table3.yaml").cases())) == 9
     table5 = load_grid(CONFIG / "table5.yaml")
-    assert len(list(table5.cases())) == 20 and len(table5.paper) == 4
+    assert len(list(table5.cases())) == 20 and len(table5.axes["irregularity.amplitude"]) == 4
 
 
 def test_schema_iterates_in_order_with_descriptors():

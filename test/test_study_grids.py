@@ -17,16 +17,15 @@ def _table_json(capsys, tmp_path, *argv):
 
 
 @pytest.mark.parametrize("table", ["table3", "table5"])
-def test_grid_files_publish_the_same_classes_as_paper_py(table):
-    # The grid files repeat the paper's classes; they must agree with the one source, paper.py.
+def test_every_grid_cell_is_a_published_cell(table):
+    # The grid files must span exactly the paper's table, whose classes paper.py holds.
     spec = load_grid(study.config_dir() / f"{table}.yaml")
     rows, cols = GRID_SHAPE[table]
-    assert len(spec.paper) == rows and all(len(r) == cols for r in spec.paper)
-    for idx, config in spec.cases():
-        published = paper.paper_class(table, config["irregularity.amplitude"],
-                                      config["vehicle.speed"],
-                                      config["transition.stiffness_ratio"])
-        assert spec.paper[idx[0]][idx[1]] == published
+    cells = [config for _, config in spec.cases()]
+    assert len(cells) == rows * cols == len(paper.TABLES[table])
+    for config in cells:
+        assert paper.paper_class(table, config["irregularity.amplitude"], config["vehicle.speed"],
+                                 config["transition.stiffness_ratio"]) is not None
 
 
 def test_table3_layout_runs_one_second_at_every_speed():

@@ -140,8 +140,15 @@ _Loader.add_implicit_resolver(
     list("-+0123456789.niNI"))
 
 
-def _yaml(text_or_stream):
-    return yaml.load(text_or_stream, Loader=_Loader)
+def _yaml(text_or_stream, source: str = "YAML text"):
+    """Parse YAML; a syntax error becomes a ConfigError naming the source and the place."""
+    try:
+        return yaml.load(text_or_stream, Loader=_Loader)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ConfigError(f"{source}:{where}: not valid YAML ({problem})") from None
 
 
 def iter_schema() -> Iterator[Parameter]:
@@ -234,13 +241,13 @@ def parse_override(text: str) -> tuple[str, Any]:
     key, sep, raw = text.partition("=")
     if not sep or not key.strip():
         raise ConfigError(f"override {text!r} is not of the form KEY=VALUE")
-    return key.strip(), _yaml(raw) if raw.strip() else raw
+    return key.strip(), _yaml(raw, f"override {text!r}") if raw.strip() else raw
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Read a flat or nested YAML parameter file into flat dotted keys (not validated)."""
     with open(path, encoding="utf-8") as fh:
-        tree = _yaml(fh) or {}
+        tree = _yaml(fh, str(path)) or {}
     if not isinstance(tree, Mapping):
         raise ConfigError(f"{path}: expected a mapping of parameters at the top level")
     return flatten(tree)
@@ -276,13 +283,12 @@ class GridSpec:
     """A study grid file (``config/table3.yaml``, ``config/table5.yaml``).
 
     ``config``: validated base configuration (the file's ``base`` plus its ``config``);
-    ``axes``: ordered ``{key: [values]}`` (rows first); ``paper``: the paper's classes as
-    rows x columns; ``run``: extra run layout (e.g. ``duration`` in s of travel).
+    ``axes``: ordered ``{key: [values]}`` (rows first); ``run``: extra run layout (e.g.
+    ``duration`` in s of travel). The paper's classes live in :mod:`rail_mem_sim.model.paper`.
     """
 
     config: dict
     axes: dict
-    paper: list
     run: dict
 
     def cases(self) -> Iterator[tuple[tuple[int, ...], dict[str, Any]]]:
@@ -298,14 +304,14 @@ class GridSpec:
 
 
 def load_grid(path: str | Path) -> GridSpec:
-    """Read a grid file: base parameter file (relative to it), overrides, axes, paper classes."""
+    """Read a grid file: base parameter file (relative to it), overrides, axes, run layout."""
     path = Path(path)
     with open(path, encoding="utf-8") as fh:
-        tree = _yaml(fh)
+        tree = _yaml(fh, str(path))
     base = read_yaml(path.parent / tree["base"]) if tree.get("base") else {}
     config = validate({**base, **flatten(tree.get("config", {}))})
     axes = dict(tree["grid"])
     for key in axes:
         if key not in SCHEMA:
             raise ConfigError(f"{path}: unknown grid parameter {key!r}")
-    return GridSpec(config, axes, tree.get("paper", []), dict(tree.get("run", {})))
+    return GridSpec(config, axes, dict(tree.get("run", {})))
