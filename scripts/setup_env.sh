@@ -44,7 +44,8 @@ missing_tools() {
 ensure_tools() {
     local missing; missing="$(missing_tools)"
     [ -z "$missing" ] && return 0
-    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    # RAIL_MEM_SIM_NO_APT=1: never install system packages, only name them.
+    if [ -z "${RAIL_MEM_SIM_NO_APT:-}" ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
         say "installing missing build tools with apt-get: $missing"
         DEBIAN_FRONTEND=noninteractive apt-get update -qq
         # shellcheck disable=SC2086
