@@ -2,7 +2,9 @@
 
 Each step: kinematics (speed ramp), transition location, ``rhs = M p + C q``, one banded
 solve for the rail response without contact force ``u_free`` (the response per newton of
-contact force ``g`` is reused while the matrix is unchanged), the vehicle's free response,
+contact force ``g`` is reused while the matrix is unchanged; with the transition inside the
+mesh at constant speed both come from :class:`~.twisted.TwistedSolver` without refactoring
+the changed matrix), the vehicle's free response,
 the exact scalar contact solve on ``delta = delta_free - compliance * F``, and the update
 ``u = u_free + F g``. Sign convention: see :mod:`rail_mem_sim.model.contact`.
 """
@@ -20,6 +22,7 @@ from .foundation import FoundationProperties, TransitionLocation, locate
 from .irregularity import height_at
 from .jumps import EpisodeTracker
 from .newmark import NewmarkConstants
+from .twisted import TwistedSolver
 from .params import ConfigError, critical_speed, validate
 from .vehicle import SprungVehicle
 
@@ -101,8 +104,14 @@ class TrackVehicleModel:
         """(Re)build all matrices for the current speed, acceleration and foundation."""
         self.props = FoundationProperties.from_config(self.config, self.stiffness_ratio)
         self.rail.configure(self.speed, self.acceleration, self.props, self._location(self.position))
-        self._twisted = None
-        self._factor()
+        # at constant speed the factors of the k1 and k2 matrices serve every phase
+        self._twisted = (TwistedSolver.build(self.rail)
+                         if not self.props.uniform and self.acceleration == 0.0 else None)
+        if self._twisted is not None:
+            self._rhs = self._twisted.rhs
+        else:
+            self._rhs = np.zeros(self.rail.n_dof)
+            self._factor()
 
     def _factor(self) -> None:
         """Factor the assembled effective matrix and the response to a unit contact force."""
@@ -111,6 +120,14 @@ class TrackVehicleModel:
         unit = np.zeros(self.rail.n_dof)
         unit[self.rail.contact_dof] = 1.0
         self._unit_response = self._lu.solve(unit)
+
+    def _solve(self) -> tuple[np.ndarray, np.ndarray]:
+        """Solve the step's system in place in :attr:`_rhs`: ``(u_free, g)``."""
+        if self._twisted is not None:
+            loc = self.rail.location
+            split = self.rail.eff_blocks[loc.element] if loc.phase == 2 else None
+            return self._twisted.solve(loc, split)
+        return self._lu.solve_in_place(self._rhs), self._unit_response
 
     def _location(self, position: float) -> TransitionLocation:
         if self.props.uniform:
@@ -131,7 +148,6 @@ class TrackVehicleModel:
                  else hertz_indentation(self.static_load, self.hertz))
         self.vehicle.set_static(deflection + delta - self._irregularity(0.0))
         self.contact_force, self.indentation = self.static_load, delta
-        self._rhs = np.zeros(rail.n_dof)
         self._scratch = np.zeros(rail.n_dof)
 
     def _irregularity(self, x: float) -> float:
@@ -205,7 +221,7 @@ class TrackVehicleModel:
         rail, veh = self.rail, self.vehicle
         c, h_w = rail.contact_dof, veh.response[2]
         p, q = rail.history_buffer
-        rhs, scratch = self._rhs, self._scratch
+        scratch = self._scratch
         lam, xc = cfg["irregularity.wavelength"], cfg["irregularity.ramp_length"]
         done = 0
         while done < n_steps and self.position < distance - 1e-9:
@@ -217,18 +233,11 @@ class TrackVehicleModel:
             if not self.props.uniform:
                 loc = self._location(position)
                 if loc != rail.location:
-                    if self._twisted is not None:
-                        rail.move_damping(loc)
-                    else:
-                        rail.move_transition(loc)
+                    rail.move_transition(loc, update_band=self._twisted is None)
+                    if self._twisted is None:
                         self._factor()
-            rail.history_force(rhs)
-            if self._twisted is not None and rail.location.phase == 2:
-                g = self._twisted.solve_pair(rhs, rail.location)
-                u_free = rhs
-            else:
-                u_free = self._lu.solve_in_place(rhs)
-                g = self._unit_response
+            rail.history_force(self._rhs)
+            u_free, g = self._solve()
             irr = height_at(position, self.irregularity_amplitude, lam, xc)
             if self.moving_force:
                 force, delta = self.static_load, math.nan
@@ -244,8 +253,7 @@ class TrackVehicleModel:
                 wheel = wheel_free + force * h_w
             np.multiply(g, force, out=scratch)
             u_free += scratch
-            self.u, self._rhs = u_free, self.u
-            rhs = self._rhs
+            self.u = u_free     # the next step's right-hand side overwrites it in place
             self.newmark.update_history(self.u, p, q)
             self.position, self.time = position, self.time + dt
             self.contact_force, self.indentation = force, delta
