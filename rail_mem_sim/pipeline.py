@@ -19,6 +19,8 @@ from typing import Sequence
 
 PROG = 'rail-mem-pipeline'
 _STAGE_TIMEOUT_S = 20.0
+#: What recorder_node logs once every recorded topic has a matched publisher.
+MATCHED_ALL = 'matched publishers on all'
 
 
 class PipelineError(RuntimeError):
@@ -69,30 +71,21 @@ class Stage:
         return '\n'.join(text[-lines:])
 
 
-def _wait_for_graph(recorder: Stage, sim: Stage, timeout: float) -> None:
-    """Block until the recorder subscribes to, and sim_node publishes, the contact stream."""
-    import rclpy  # only here: --help must work without a ROS environment
-    rclpy.init()
-    node = rclpy.create_node('rail_mem_pipeline_watch')
-    try:
-        deadline = time.monotonic() + timeout
-        while True:
-            for stage in (recorder, sim):
-                if not stage.alive():
-                    raise PipelineError(f'{stage.name} exited early (code {stage.process.returncode}):\n'
-                                        f'{stage.tail()}')
-            if (node.get_subscriptions_info_by_topic('/contact/state')
-                    and node.get_publishers_info_by_topic('/contact/state')):
-                # Discovery is seen here a moment before the two endpoints have matched.
-                time.sleep(0.5)
-                return
-            if time.monotonic() > deadline:
-                raise PipelineError(f'recorder and sim_node did not meet on /contact/state within '
-                                    f'{timeout:g} s (same ROS_DOMAIN_ID? ROS_AUTOMATIC_DISCOVERY_RANGE?)')
-            rclpy.spin_once(node, timeout_sec=0.1)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def _wait_for_matches(recorder: Stage, sim: Stage, timeout: float) -> None:
+    """Block until the recorder reports a matched publisher on every topic it records.
+
+    sim_node waits paused meanwhile; only then can no message of the schedule be missed.
+    """
+    deadline = time.monotonic() + timeout
+    while MATCHED_ALL not in recorder.log_path.read_text(encoding='utf-8', errors='replace'):
+        for stage in (recorder, sim):
+            if not stage.alive():
+                raise PipelineError(f'{stage.name} exited early (code {stage.process.returncode}):\n'
+                                    f'{stage.tail()}')
+        if time.monotonic() > deadline:
+            raise PipelineError(f'recorder_node did not match the publishers of sim_node within {timeout:g} s '
+                                f'(same ROS_DOMAIN_ID? ROS_AUTOMATIC_DISCOVERY_RANGE?)')
+        time.sleep(0.05)
 
 
 def run(options: argparse.Namespace) -> int:
@@ -116,7 +109,7 @@ def run(options: argparse.Namespace) -> int:
         sim = Stage('sim_node', sim_params, log_dir)
         stages.append(sim)
         _say(f'recording to {bag}; logs in {log_dir}')
-        _wait_for_graph(recorder, sim, options.wait)
+        _wait_for_matches(recorder, sim, options.wait)
         _say(f'running schedule {options.schedule}')
         scheduler = Stage('param_node', ['--schedule', options.schedule, '--wait', str(options.wait)],
                           log_dir, echo=True)

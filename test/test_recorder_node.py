@@ -82,6 +82,15 @@ def wait_ready(recorder, timeout=15.0):
     assert 'recording' in recorder_log(recorder), 'recorder did not start'
 
 
+def wait_matched(recorder, timeout=20.0):
+    """Wait until the recorder has a matched publisher on every topic (its own report)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and 'matched publishers on all' not in recorder_log(recorder):
+        assert recorder.poll() is None, recorder_log(recorder)
+        time.sleep(0.05)
+    assert 'matched publishers on all' in recorder_log(recorder), recorder_log(recorder)
+
+
 def publish(count, rate, *extra):
     out = subprocess.run([sys.executable, str(HERE / 'bag_publisher.py'), str(count), str(rate),
                           *extra], capture_output=True, text=True, timeout=60, check=True)
@@ -197,8 +206,9 @@ def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path):
     sim = spawn([sys.executable, '-m', 'rail_mem_sim.nodes.sim_node', '--ros-args',
                             '-p', 'start_paused:=true', '-p', 'real_time_factor:=0.0',
                             *[a for k, v in overrides.items() for a in ('-p', f'{k}:={v}')]],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, text=True)
     try:
+        wait_matched(recorder)
         subprocess.run([sys.executable, str(HERE / 'sim_driver.py')], check=True, timeout=60)
     finally:
         stop(sim, signal.SIGINT)

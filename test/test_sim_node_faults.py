@@ -25,22 +25,22 @@ def node():
 
 
 def test_nan_in_the_state_pauses_with_the_error(node):
-    node._on_tick()
+    node._tick()
     steps = node.model.steps
     assert steps > 0 and not node.paused
     history, _ = node.model.rail.history_buffer
     history[:] = np.nan
-    node._on_tick()
+    node._tick()
     assert node.paused
     assert 'numerical failure' in node.last_error and 'non-finite' in node.last_error
     # Paused: further ticks take no steps, and resuming is refused until a reset.
     held = node.model.steps
-    node._on_tick()
+    node._tick()
     assert node.model.steps == held
     response = node._on_pause(SetBool.Request(data=False), SetBool.Response())
     assert not response.success and 'sim/reset' in response.message
     response = node._on_reset(Trigger.Request(), Trigger.Response())
     assert response.success and not node.last_error
     node._on_pause(SetBool.Request(data=False), SetBool.Response())
-    node._on_tick()
+    node._tick()
     assert node.model.steps > 0 and np.isfinite(node.model.contact_force)

@@ -79,6 +79,8 @@ class RecorderNode(Node):
         for topic in topics:
             self._subscribe_or_wait(topic)
         self.create_timer(flush_period, self.bag.flush)
+        self.unmatched = {stream.topic_name for stream in self.streams}
+        self.match_timer = self.create_timer(0.05, self._report_matches)
         if self.waiting:
             self.create_timer(0.5, self._resolve_waiting)
         self.started = time.monotonic()
@@ -126,6 +128,17 @@ class RecorderNode(Node):
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
             self._subscribe(name, known[name][0], qos)
             self.get_logger().info(f'found {name} ({known[name][0]}): recording it')
+
+    def _report_matches(self) -> None:
+        """Log each topic's first matched publisher, and once when every topic has one: until
+        then a publisher's messages may not reach this recorder (volatile topics)."""
+        for stream in self.streams:
+            if stream.topic_name in self.unmatched and stream.get_publisher_count() > 0:
+                self.unmatched.discard(stream.topic_name)
+                self.get_logger().info(f'matched a publisher on {stream.topic_name}')
+        if not self.unmatched and not self.waiting:
+            self.get_logger().info(f'matched publishers on all {len(self.streams)} topics')
+            self.destroy_timer(self.match_timer)
 
     # --- the hot path ------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes) -> None:

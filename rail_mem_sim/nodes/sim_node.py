@@ -183,6 +183,14 @@ class SimNode(Node):
 
     # --- the loop ----------------------------------------------------------------------------
     def _on_tick(self) -> None:
+        try:
+            self._tick()
+        except Exception:
+            # SIGINT/SIGTERM shut the context down while a tick was publishing: just stop.
+            if self.context.ok():
+                raise
+
+    def _tick(self) -> None:
         now = time.monotonic()
         running = not (self.paused or self.model.finished)
         steps, compute_s = 0, 0.0
