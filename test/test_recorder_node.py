@@ -223,3 +223,43 @@ def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path):
     first, _ = counts_anyreader(bag)
     second, _ = counts_mcap(bag)
     assert first == second and first['/contact/state'] >= 1
+
+
+@pytest.mark.filterwarnings('ignore::DeprecationWarning')
+def test_sim_node_as_fast_as_possible_loses_nothing(tmp_path):
+    # sim_node at real_time_factor 0 and a 500 Hz tick (about 3500 messages/s while running):
+    # every message it reports published must be in the bag, by both readers. Paused (before
+    # the recorder has matched) and finished, it publishes only sim/status: those status
+    # messages may precede the match, so that topic is checked on its running ticks.
+    bag = tmp_path / 'bag'
+    recorder = start_recorder(bag)
+    wait_ready(recorder)
+    sim = spawn([sys.executable, '-m', 'rail_mem_sim.nodes.sim_node', '--ros-args',
+                 '-p', 'start_paused:=true', '-p', 'publish_when_finished:=false',
+                 '-p', 'real_time_factor:=0.0', '-p', 'rate_hz:=500.0',
+                 '-p', 'solver.distance:=900.0', '-p', 'transition.stiffness_ratio:=8.0'],
+                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    wait_matched(recorder)
+    subprocess.run([sys.executable, str(HERE / 'sim_driver.py')], check=True, timeout=90)
+    _, _, sim_err = stop(sim, signal.SIGINT)
+    time.sleep(0.5)
+    code, out, err = stop(recorder)
+    assert code == 0, err
+    report = [line for line in sim_err.splitlines() if line.startswith('sim_node published: ')]
+    assert report, sim_err
+    published = {topic: int(n) for topic, n in
+                 (item.rsplit(' ', 1) for item in report[-1].removeprefix('sim_node published: ').split(', '))}
+    assert published['/contact/state'] > 500 and sum(published.values()) > 4000
+    first, _ = counts_anyreader(bag)
+    second, _ = counts_mcap(bag)
+    assert first == second
+    for topic, count in published.items():
+        if topic != '/sim/status':
+            assert first.get(topic) == count, (topic, first, published)
+    with AnyReader([bag]) as reader:
+        status = [c for c in reader.connections if c.topic == '/sim/status']
+        running = sum(not reader.deserialize(raw, conn.msgtype).paused
+                      for conn, _, raw in reader.messages(connections=status))
+    # One status per tick; running ticks also publish one rail/deflection each.
+    ticks_running = published['/rail/deflection']
+    assert running >= ticks_running

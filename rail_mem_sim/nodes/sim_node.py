@@ -116,6 +116,9 @@ class SimNode(Node):
         self.pub_status = self.create_publisher(SimStatus, 'sim/status', STREAM_QOS)
         self.pub_run_info = self.create_publisher(RunInfo, 'sim/run_info', RUN_INFO_QOS)
         self.pub_clock = self.create_publisher(Clock, '/clock', STREAM_QOS)
+        self.published = {pub.topic_name: 0 for pub in (
+            self.pub_deflection, self.pub_vehicle, self.pub_contact, self.pub_jumping,
+            self.pub_status, self.pub_run_info, self.pub_clock)}
         self.create_service(Trigger, 'sim/reset', self._on_reset)
         self.create_service(SetBool, 'sim/pause', self._on_pause)
         self.timer = self.create_timer(1.0 / self.rate_hz, self._on_tick)
@@ -223,6 +226,14 @@ class SimNode(Node):
         return len(batch.time), compute_s
 
     # --- publishing --------------------------------------------------------------------------
+    def _send(self, publisher, msg) -> None:
+        publisher.publish(msg)
+        self.published[publisher.topic_name] += 1
+
+    def publication_report(self) -> str:
+        """Messages published per topic since start-up (what a lossless recording must hold)."""
+        return 'sim_node published: ' + ', '.join(f'{t} {n}' for t, n in sorted(self.published.items()))
+
     def _sim_clock(self, stamp) -> None:
         """Write the simulation clock (monotonic across resets) into a Time message."""
         stamp.sec, stamp.nanosec = divmod(round((self.clock_offset + self.model.time) * 1e9), 1_000_000_000)
@@ -245,13 +256,13 @@ class SimNode(Node):
         msg.in_contact = batch.in_contact.tolist()
         msg.max_contact_force = float(np.max(batch.contact_force))
         msg.episode_count = int(self.model.episode_count)
-        self.pub_contact.publish(msg)
+        self._send(self.pub_contact, msg)
 
     def _publish_state(self) -> None:
         model = self.model
         clock = Clock()
         self._sim_clock(clock.clock)
-        self.pub_clock.publish(clock)
+        self._send(self.pub_clock, clock)
 
         r, deflection = model.rail_profile()
         rail = RailDeflection()
@@ -265,7 +276,7 @@ class SimNode(Node):
         rail.contact_deflection = float(deflection[len(deflection) // 2])
         x0 = self.config['transition.position']
         rail.transition_r = float(x0 - model.position) if self.config['transition.stiffness_ratio'] != 1.0 else math.nan
-        self.pub_deflection.publish(rail)
+        self._send(self.pub_deflection, rail)
 
         vehicle = VehicleState()
         self._stamp(vehicle)
@@ -277,8 +288,8 @@ class SimNode(Node):
         for index, part in enumerate(('car_body', 'bogie', 'wheelset')):
             for quantity in ('displacement', 'velocity', 'acceleration'):
                 setattr(vehicle, f'{part}_{quantity}', float(state[quantity][index]))
-        self.pub_vehicle.publish(vehicle)
-        self.pub_jumping.publish(Bool(data=not self.in_contact))
+        self._send(self.pub_vehicle, vehicle)
+        self._send(self.pub_jumping, Bool(data=not self.in_contact))
 
     def _publish_status(self) -> None:
         model = self.model
@@ -295,7 +306,7 @@ class SimNode(Node):
         status.paused = self.paused
         status.finished = bool(model.finished)
         status.last_error = self.last_error
-        self.pub_status.publish(status)
+        self._send(self.pub_status, status)
 
     def _publish_run_info(self, reason: str) -> None:
         info = RunInfo()
@@ -310,7 +321,7 @@ class SimNode(Node):
         info.contact_model = str(self.config['contact.model'])
         info.parameter_names = list(self.config)
         info.parameter_values = [yaml_text(v) for v in self.config.values()]
-        self.pub_run_info.publish(info)
+        self._send(self.pub_run_info, info)
 
 
 def main(args=None) -> None:
@@ -332,6 +343,7 @@ def main(args=None) -> None:
         code = 2
     finally:
         if node is not None:
+            print(node.publication_report(), file=sys.stderr, flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
     if code:
