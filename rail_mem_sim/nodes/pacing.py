@@ -14,7 +14,7 @@ class StepPacer:
     per step.
     """
 
-    def __init__(self, dt: float, rate_hz: float, rtf: float, *, busy_fraction: float = 0.8,
+    def __init__(self, dt: float, rate_hz: float, rtf: float, *, busy_fraction: float = 0.9,
                  max_lag_ticks: float = 5.0) -> None:
         self.dt, self.period = dt, 1.0 / rate_hz
         self.busy_fraction, self.max_lag_ticks = busy_fraction, max_lag_ticks
