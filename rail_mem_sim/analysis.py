@@ -31,8 +31,8 @@ from rail_mem_sim.progress import ProgressBar
 
 PROG = 'rail-mem-analyze'
 #: Topics the analysis reads (names without the leading slash).
-RUN_INFO, CONTACT, DEFLECTION = 'sim/run_info', 'contact/state', 'rail/deflection'
-CONTACT_FIELDS = ('time', 'position', 'contact_force', 'in_contact')
+RUN_INFO, CONTACT = 'sim/run_info', 'contact/state'
+CONTACT_FIELDS = ('time', 'position', 'contact_force', 'in_contact', 'rail_deflection')
 
 EXIT_OK, EXIT_NO_RESULT, EXIT_BAD_BAG = 0, 1, 2
 
@@ -52,7 +52,6 @@ class Run:
     first_step: int | None = None
     next_step: int | None = None
     static_load: float = math.nan
-    deflection: list[tuple[float, float]] = field(default_factory=list)  # (s, w(r=0))
     complete: bool = False
     problem: str = ''
     summary: dict[str, Any] = field(default_factory=dict)
@@ -147,7 +146,7 @@ def read_runs(path: str | Path, progress: bool = False) -> tuple[list[Run], list
         found = ', '.join(sorted(reader.topics)) or 'no topics'
         raise bagio.BagError(f'{path} holds no rail_mem_sim recording: {CONTACT} and '
                              f'{RUN_INFO} are missing (found {found})')
-    wanted = [names[t] for t in (RUN_INFO, CONTACT, DEFLECTION) if t in names]
+    wanted = [names[t] for t in (RUN_INFO, CONTACT)]
     total = sum(reader.topics[t][1] for t in wanted)
     bar = ProgressBar(total, f'reading {Path(path).name}') if progress and total > 20000 else None
     runs: dict[int, Run] = {}
@@ -155,11 +154,8 @@ def read_runs(path: str | Path, progress: bool = False) -> tuple[list[Run], list
         topic = _topic(m.topic)
         if topic == RUN_INFO:
             _add_run_info(runs, str(path), m.msg)
-        elif topic == CONTACT:
-            _add_contact(runs, str(path), m.msg)
         else:
-            runs.setdefault(m.msg.run_id, Run(str(path), m.msg.run_id)).deflection.append(
-                (float(m.msg.contact_position), float(m.msg.contact_deflection)))
+            _add_contact(runs, str(path), m.msg)
         if bar is not None and i % 5000 == 0:
             bar.update(i)
     if bar is not None:
@@ -255,25 +251,29 @@ def write_outputs(runs: Sequence[Run], cells: list[dict[str, Any]], out: Path) -
 
 
 def plot_deflection(runs: Sequence[Run], path: Path) -> Path:
-    """Rail deflection at the contact point (once per tick) against N = v t / λ (= s / λ)."""
+    """Rail deflection at the contact point at every step against N = v t / λ (Figs 3–4).
+
+    One panel per irregularity amplitude; one line per run, labelled by what varies.
+    """
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8.0, 4.5), constrained_layout=True)
-    ax.set_title('Rail deflection at the contact point')
-    ax.set_xlabel('N = v t / λ (s / λ at constant speed)')
-    ax.set_ylabel('rail deflection at contact (mm, + down)')
-    ax.grid(True, alpha=0.3)
-    for run in runs:
-        if not run.deflection:
-            continue
-        s, w = np.asarray(run.deflection).T
-        c = run.case
-        ax.plot(s / run.config['irregularity.wavelength'], 1e3 * w, lw=0.8,
-                label=f'a = {c["amplitude_m"] * 1e3:g} mm, v = {c["speed_m_s"]:g} m/s, '
-                      f'n = {c["stiffness_ratio"]:g} ({run.summary["jump_class"]})')
-    ax.invert_yaxis()  # downward deflection drawn downward
-    if len(runs) <= 12:
-        ax.legend(fontsize='small')
-    fig.savefig(path, dpi=120)
+    amplitudes = sorted({r.case['amplitude_m'] for r in runs})
+    fig, axes = plt.subplots(len(amplitudes), 1, figsize=(9.0, 2.6 * len(amplitudes) + 0.8),
+                             constrained_layout=True, squeeze=False, sharex=True)
+    fig.suptitle('Rail deflection at the contact point (every solver step)')
+    for ax, amplitude in zip(axes[:, 0], amplitudes):
+        for run in (r for r in runs if r.case['amplitude_m'] == amplitude):
+            c, cfg = run.case, run.config
+            cycles = cfg['vehicle.speed'] * run.arrays['time'] / cfg['irregularity.wavelength']
+            ax.plot(cycles, 1e3 * run.arrays['rail_deflection'], lw=0.7,
+                    label=f'v {c["speed_m_s"]:g} m/s, n {c["stiffness_ratio"]:g}, '
+                          f'{cfg["contact.model"]} ({run.summary["jump_class"]})')
+        ax.set_title(f'a = {amplitude * 1e3:g} mm', fontsize='medium')
+        ax.set_ylabel('mm, + down')
+        ax.grid(True, alpha=0.3)
+        ax.invert_yaxis()  # downward deflection drawn downward
+        ax.legend(fontsize='x-small', loc='upper left', bbox_to_anchor=(1.01, 1.0))
+    axes[-1, 0].set_xlabel('N = v t / λ')
+    fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 

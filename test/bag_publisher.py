@@ -33,6 +33,7 @@ def contact(tick):
     msg.position = [0.045 * i for i in steps]
     msg.contact_force = [30000.0 + i for i in steps]
     msg.indentation = [1e-5 * (i % 7) for i in steps]
+    msg.rail_deflection = [1e-3 + 1e-8 * i for i in steps]
     msg.irregularity = [1e-4 * (i % 3 - 1) for i in steps]
     msg.in_contact = [i % 5 != 0 for i in steps]
     msg.max_contact_force = max(msg.contact_force)

@@ -23,7 +23,8 @@ def contact(tick, run_id=0, steps=10):
                                                frame_id='track'),
                 run_id=run_id, first_step=first, static_load=31781.0, time=5e-4 * idx,
                 position=0.045 * idx, contact_force=30000.0 + idx, indentation=1e-6 * idx,
-                irregularity=-1e-4 * idx, in_contact=(idx.astype(int) % 4 != 0),
+                irregularity=-1e-4 * idx, rail_deflection=1e-3 + 1e-7 * idx,
+                in_contact=(idx.astype(int) % 4 != 0),
                 max_contact_force=30000.0 + idx[-1], episode_count=tick)
     return ts.serialize_cdr(msg, CS)
 

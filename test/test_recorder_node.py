@@ -237,7 +237,7 @@ def test_sim_node_as_fast_as_possible_loses_nothing(tmp_path):
     sim = spawn([sys.executable, '-m', 'rail_mem_sim.nodes.sim_node', '--ros-args',
                  '-p', 'start_paused:=true', '-p', 'publish_when_finished:=false',
                  '-p', 'real_time_factor:=0.0', '-p', 'rate_hz:=500.0',
-                 '-p', 'solver.distance:=900.0', '-p', 'transition.stiffness_ratio:=8.0'],
+                 '-p', 'solver.distance:=1800.0', '-p', 'transition.stiffness_ratio:=8.0'],
                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     wait_matched(recorder)
     subprocess.run([sys.executable, str(HERE / 'sim_driver.py')], check=True, timeout=90)

@@ -6,15 +6,16 @@
 # downward, the irregularity height positive upward. Contact force >= 0 is compressive for the
 # Hertz law; the linearised law may give a (non-physical) negative, tensile force.
 
-std_msgs/Header header          # stamp: simulation time at the last step of the tick
+std_msgs/Header header          # stamp: simulation clock at the last step of the tick
 uint32 run_id                   # increments at every reset
 uint64 first_step               # index (from the start of the run) of the first entry
 float64 static_load             # W [N], static wheel load of this run
-float64[] time                  # [s] simulation time of each step
+float64[] time                  # [s] time of each step since the start of the run
 float64[] position              # s [m] contact position of each step
 float64[] contact_force         # F_c [N]
 float64[] indentation           # [m]
 float64[] irregularity          # [m] railhead irregularity height at the contact point
+float64[] rail_deflection       # [m] rail deflection at the contact point r = 0, positive downward
 bool[] in_contact               # false while the wheel is off the rail (jumping)
 float64 max_contact_force       # [N] maximum of contact_force over this tick
 uint32 episode_count            # running count of loss-of-contact episodes in this run

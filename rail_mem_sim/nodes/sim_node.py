@@ -253,6 +253,7 @@ class SimNode(Node):
         msg.contact_force = _doubles(batch.contact_force)
         msg.indentation = _doubles(batch.indentation)
         msg.irregularity = _doubles(batch.irregularity)
+        msg.rail_deflection = _doubles(batch.rail_deflection_contact)
         msg.in_contact = batch.in_contact.tolist()
         msg.max_contact_force = float(np.max(batch.contact_force))
         msg.episode_count = int(self.model.episode_count)
