@@ -70,3 +70,35 @@ def test_missing_simulator_is_reported():
 def test_unknown_schedule_names_the_known_ones():
     done = _param_node('--schedule', 'no_such_schedule', timeout=60)
     assert done.returncode != 0 and 'table5' in done.stderr and 'Traceback' not in done.stderr
+
+
+def test_timed_steps_change_a_running_simulation(tmp_path):
+    # config/schedules/speed_and_stiffness_steps.yaml at real time: each change must land within
+    # two ticks (param_node sees the status of one tick and the change applies at the next):
+    # 2 x 10 ms at 90 m/s is 1.8 m of travel.
+    rclpy.init()
+    probe = Probe('steps_probe', topics=('sim/status', 'vehicle/state'))
+    sim = start_node('sim_node', params={'start_paused': True})
+    try:
+        probe.wait_ready()
+        scheduler = subprocess.Popen(executable('param_node') + ['--schedule', 'speed_and_stiffness_steps'],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                     stdin=subprocess.DEVNULL)
+        probe.wait_for(lambda: scheduler.poll() is not None, 60.0, 'param_node to finish')
+        stderr = scheduler.stderr.read()
+        probe.spin_for(0.3)
+    finally:
+        assert stop(sim) == 0
+        probe.destroy_node()
+        rclpy.shutdown()
+    assert scheduler.returncode == 0, stderr
+    assert 'step 3/3' in stderr and 'schedule speed_and_stiffness_steps done' in stderr
+    run = max(s.run_id for s in probe.messages['sim/status'])
+    states = [v for v in probe.messages['vehicle/state'] if v.run_id == run]
+    first_new = next(v for v in states if v.target_speed == 70.0)
+    assert 10.0 <= first_new.contact_position <= 10.0 + 1.8
+    assert states[-1].speed < 90.0    # ramping down at vehicle.max_acceleration
+    changes = [i for i in probe.messages['sim/run_info'] if i.run_id == run and i.reason == 'parameter change']
+    assert [(i.speed, i.stiffness_ratio, i.irregularity_amplitude) for i in changes] == [
+        (70.0, 1.0, 5e-4), (70.0, 4.0, 5e-4), (70.0, 4.0, 1e-3)]
+    assert any(s.finished for s in probe.messages['sim/status'] if s.run_id == run)
