@@ -5,13 +5,35 @@ sessions (or a developer's running simulator) never see each other's traffic. Su
 started by the tests inherit these variables.
 """
 import os
+import socket
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 # Data over UDP on loopback, not Fast DDS shared memory: tests SIGKILL participants on purpose,
 # and a killed participant's shared-memory segments were seen to starve the next ones of data.
 os.environ['FASTDDS_BUILTIN_TRANSPORTS'] = 'UDPv4'
-os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+
+
+def _domain_in_use(domain: int) -> bool:
+    """True when the first participant's unicast discovery port of ``domain`` is taken."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.bind(('127.0.0.1', 7400 + 250 * domain + 10))
+        except OSError:
+            return True
+    return False
+
+
+def _free_domain() -> int:
+    # Domain ids 1..100 keep Fast DDS ports valid; start from the pid to spread sessions.
+    start = os.getpid() % 100
+    for offset in range(100):
+        domain = 1 + (start + offset) % 100
+        if not _domain_in_use(domain):
+            return domain
+    return 1 + start
+
+
 if 'RAIL_MEM_SIM_TEST_DOMAIN' not in os.environ:
-    # Domain ids 1..100 keep Fast DDS ports valid; the pid spreads concurrent sessions.
-    os.environ['RAIL_MEM_SIM_TEST_DOMAIN'] = str(1 + os.getpid() % 100)
+    os.environ['RAIL_MEM_SIM_TEST_DOMAIN'] = str(_free_domain())
 os.environ['ROS_DOMAIN_ID'] = os.environ['RAIL_MEM_SIM_TEST_DOMAIN']
