@@ -14,6 +14,7 @@ import time
 from typing import Sequence
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -68,6 +69,12 @@ class ReplayNode(Node):
             sent += 1
         return sent
 
+    def drain(self, timeout_s: float = 5.0) -> bool:
+        """Wait until reliable subscribers acknowledged everything: exiting earlier drops the
+        messages still in flight (the last ones of the bag)."""
+        timeout = Duration(seconds=timeout_s)
+        return all(pub.wait_for_all_acked(timeout) for pub in self.publishers_by_topic.values())
+
 
 def build_parser() -> argparse.ArgumentParser:
     """The replay command line."""
@@ -107,6 +114,9 @@ def main(args=None) -> int:
             print(f'{PROG}: replayed {sent} messages on {len(node.topics)} topics', file=sys.stderr)
             if not options.loop:
                 break
+        if not node.drain():
+            print(f'{PROG}: warning: some subscribers did not acknowledge the last messages',
+                  file=sys.stderr)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except bagio.BagError as err:
