@@ -196,3 +196,16 @@ def test_bad_start_up_value_is_a_clear_error(override, expected):
     output, _ = process.communicate(timeout=30)
     assert process.returncode == 2, output
     assert expected in output and 'Traceback' not in output, output
+
+
+def test_parameters_carry_units_ranges_and_read_only_flags(probe, running_sim):
+    reply = probe._result(probe.params.describe_parameters(
+        ['vehicle.speed', 'irregularity.amplitude', 'mesh.elements', 'solver.dt']), 'describe')
+    speed, amplitude, elements, dt = reply.descriptors
+    assert '[m/s]' in speed.description and 'at once' in speed.description
+    assert speed.floating_point_range[0].from_value == 0.0 and not speed.read_only
+    assert amplitude.floating_point_range[0].to_value == 0.05
+    assert elements.read_only and elements.integer_range[0].from_value == 4
+    assert dt.read_only and '[s]' in dt.description
+    refused = probe.set_remote(solver__dt=0.001)[0]
+    assert not refused.successful and 'read-only' in refused.reason.lower()
