@@ -1,6 +1,4 @@
 """Mesh and time-step convergence of the coupled Hertz model on an irregular track."""
-import pytest
-
 from rail_mem_sim.model.params import load_config
 from rail_mem_sim.model.solver import TrackVehicleModel
 

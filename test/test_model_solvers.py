@@ -8,7 +8,6 @@ from rail_mem_sim.model.foundation import locate
 from rail_mem_sim.model.hermite import partial_integrals
 from rail_mem_sim.model.params import load_config
 from rail_mem_sim.model.solver import TrackVehicleModel
-from rail_mem_sim.model.twisted import TwistedSolver
 
 # Round-off bound for the solves: the effective matrix has condition ~1e3 and the reference
 # (LAPACK band LU with partial pivoting) its own round-off, so 1e-12 relative leaves a margin

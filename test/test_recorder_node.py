@@ -21,7 +21,7 @@ pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)
 from mcap_ros2.reader import read_ros2_messages  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from rail_mem_sim import analysis, bagio  # noqa: E402
+from rail_mem_sim import analysis  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 PUBLISHED_TOPICS = ('/contact/state', '/rail/deflection', '/vehicle/state', '/sim/status',

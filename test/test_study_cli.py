@@ -1,7 +1,6 @@
 """The rail-mem-study command line: JSON of `run`, time series, profile, errors, --help."""
 import csv
 import json
-import math
 import subprocess
 import sys
 

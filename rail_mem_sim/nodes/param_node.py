@@ -215,6 +215,10 @@ def main(args=None) -> None:
         code = err.code
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130
+    except Exception:
+        if node.context.ok():   # not the shutdown race of a signal: a real error
+            raise
+        code = 130
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

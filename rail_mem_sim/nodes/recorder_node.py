@@ -17,16 +17,15 @@ import importlib
 import sys
 import time
 from datetime import datetime
-from typing import Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_parameter_events)
 from rclpy.utilities import remove_ros_args
 
 from rail_mem_sim import bagio
+from rail_mem_sim.nodes.spinning import spin_until_shutdown
 
 #: The simulator's topics and their types (sim_node's topic contract).
 SIM_TOPICS = {
@@ -192,11 +191,11 @@ def main(args=None) -> int:
     node = None
     try:
         node = RecorderNode(options)
-        rclpy.spin(node)
+        spin_until_shutdown(node)
     except (bagio.BagError, OSError) as err:
         print(f'recorder_node: {err}', file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except KeyboardInterrupt:   # during start-up, before spinning
         pass
     finally:
         if node is not None:

@@ -18,7 +18,6 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -29,6 +28,7 @@ from rail_mem_sim.model.params import SCHEMA, ConfigError, defaults, load_config
 from rail_mem_sim.model.solver import TrackVehicleModel
 from rail_mem_sim.nodes.pacing import StepPacer
 from rail_mem_sim.nodes.ros_params import declare_model_parameters, model_values, yaml_text
+from rail_mem_sim.nodes.spinning import spin_until_shutdown
 from rail_mem_sim_msgs.msg import ContactState, RailDeflection, RunInfo, SimStatus, VehicleState
 
 # Reliable and deep enough that a recorder keeps every message at as-fast-as-possible rates.
@@ -336,8 +336,8 @@ def main(args=None) -> None:
     node, code = None, 0
     try:
         node = SimNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        spin_until_shutdown(node)
+    except KeyboardInterrupt:   # during start-up, before spinning
         pass
     except SystemExit as err:  # a start-up configuration error: its message, no traceback
         print(err, file=sys.stderr)
