@@ -106,6 +106,14 @@ class Probe(Node):
                       and self.reset_client.service_is_ready() and self.pause_client.service_is_ready(),
                       timeout, 'sim_node to come up')
 
+    def wait_matched(self, topics: Iterable[str], timeout: float = 20.0) -> None:
+        """Until each topic's subscription has matched a publisher, then a moment for the
+        publisher's side of the match (a volatile topic drops what precedes it)."""
+        subs = [s for s in self.subscriptions if s.topic_name.lstrip('/') in {t.lstrip('/') for t in topics}]
+        self.wait_for(lambda: all(s.get_publisher_count() > 0 for s in subs), timeout,
+                      f'publishers on {", ".join(topics)}')
+        self.spin_for(0.3)
+
     def _result(self, future, what: str):
         self.wait_for(future.done, 10.0, what)
         return future.result()

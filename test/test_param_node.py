@@ -81,6 +81,7 @@ def test_timed_steps_change_a_running_simulation(tmp_path):
     sim = start_node('sim_node', params={'start_paused': True})
     try:
         probe.wait_ready()
+        probe.wait_matched(('vehicle/state',))
         scheduler = subprocess.Popen(executable('param_node') + ['--schedule', 'speed_and_stiffness_steps'],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                      stdin=subprocess.DEVNULL)

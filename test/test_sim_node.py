@@ -4,6 +4,7 @@ from __future__ import annotations
 import signal
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
@@ -131,31 +132,38 @@ def test_pause_and_reset(probe, running_sim):
     assert probe.messages['sim/run_info'][-1].reason == 'reset'
 
 
-def _run_to_end(probe, amplitude: float) -> list[bool]:
-    process = start_node('sim_node', params={'real_time_factor': 0.0,
+def _run_to_end(probe, amplitude: float) -> tuple[list[bool], list]:
+    """Jump flags and contact states of one whole run (sim_node waits paused until matched)."""
+    process = start_node('sim_node', params={'real_time_factor': 0.0, 'start_paused': True,
                                              'irregularity.amplitude': amplitude})
     try:
-        probe.wait_for(lambda: probe.latest('sim/status') is not None
-                       and probe.latest('sim/status').finished, 30.0, 'the run to finish')
+        probe.wait_ready()
+        probe.wait_matched(('contact/state', 'contact/jumping'))
+        assert probe.pause(False).success
+        probe.wait_for(lambda: probe.latest('sim/status').finished, 30.0, 'the run to finish')
         probe.spin_for(0.3)
+        steps = probe.latest('sim/status').step_count
     finally:
         assert stop(process) == 0
-    return [m.data for m in probe.messages['contact/jumping']]
+    contact = probe.messages['contact/state']
+    # Every step of the run arrived, in order: the checks below are not vacuous.
+    assert [m.first_step for m in contact] == list(np.cumsum([0] + [len(m.time) for m in contact[:-1]]))
+    assert sum(len(m.time) for m in contact) == steps == 2000
+    return [m.data for m in probe.messages['contact/jumping']], contact
 
 
 def test_jump_flag_in_a_severe_case(probe):
     # Paper Table 3: a = 4 mm at 90 m/s loses contact ("S").
-    flags = _run_to_end(probe, 4e-3)
+    flags, contact = _run_to_end(probe, 4e-3)
     assert any(flags)
-    contact = probe.messages['contact/state']
     assert any(not c for m in contact for c in m.in_contact)
 
 
 def test_jump_flag_never_on_a_near_smooth_track(probe):
     # Paper Table 3: a = 0.05 mm at 90 m/s keeps contact ("0").
-    flags = _run_to_end(probe, 5e-5)
+    flags, contact = _run_to_end(probe, 5e-5)
     assert flags and not any(flags)
-    assert all(all(m.in_contact) for m in probe.messages['contact/state'])
+    assert all(all(m.in_contact) for m in contact)
 
 
 def test_sigint_exits_cleanly(probe):
