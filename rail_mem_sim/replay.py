@@ -69,6 +69,15 @@ class ReplayNode(Node):
             sent += 1
         return sent
 
+    def wait_for_subscribers(self, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` until every publisher has a matched subscription."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if all(p.get_subscription_count() > 0 for p in self.publishers_by_topic.values()):
+                return True
+            time.sleep(0.02)
+        return timeout_s <= 0.0
+
     def drain(self, timeout_s: float = 5.0) -> bool:
         """Wait until reliable subscribers acknowledged everything: exiting earlier drops the
         messages still in flight (the last ones of the bag)."""
@@ -85,6 +94,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help='speed relative to the recording (default: %(default)s)')
     p.add_argument('--loop', action='store_true', help='start again at the end until Ctrl-C')
     p.add_argument('--topics', nargs='+', metavar='TOPIC', help='replay only these topics')
+    p.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
+                   help='first wait up to S seconds until every replayed topic has a matched '
+                        'subscriber (default: do not wait)')
     p.add_argument('--delay', type=float, default=1.0, metavar='S',
                    help='wait S seconds after start-up for subscribers (default: %(default)s)')
     return p
@@ -108,6 +120,7 @@ def main(args=None) -> int:
     node = None
     try:
         node = ReplayNode(reader, options.topics)
+        node.wait_for_subscribers(options.wait_subscribers)
         time.sleep(options.delay)
         while True:
             sent = node.play(options.rate)

@@ -35,7 +35,7 @@ def test_replay_keeps_order_timing_and_clock(tmp_path):
                                  lambda m: got.append((time.monotonic(), m.first_step)), 100)
         node.create_subscription(Clock, '/clock', lambda m: clocks.append(m.clock.sec), 100)
         replay = subprocess.Popen([sys.executable, '-m', 'rail_mem_sim.replay', str(tmp_path / 'bag'),
-                                   '--delay', '1.5'])
+                                   '--wait-subscribers', '20', '--delay', '0.3'])
         deadline = time.monotonic() + 20
         while replay.poll() is None and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
