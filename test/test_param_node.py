@@ -26,20 +26,29 @@ def _param_node(*args: str, timeout: float) -> subprocess.CompletedProcess:
                           timeout=timeout, stdin=subprocess.DEVNULL)
 
 
-def test_table5_schedule_runs_to_the_end(probe):
-    sim = start_node('sim_node', params={'real_time_factor': 0.0, 'start_paused': True})
+def _schedule_against_sim(probe, schedule: str, sim_params: dict, timeout: float,
+                          matched: tuple[str, ...] = ()) -> tuple[int, str]:
+    """Run param_node on ``schedule`` against a paused sim_node; its exit code and stderr."""
+    sim = start_node('sim_node', params={'start_paused': True, **sim_params})
     try:
         probe.wait_ready()
-        scheduler = subprocess.Popen(executable('param_node') + ['--schedule', 'table5'],
+        if matched:
+            probe.wait_matched(matched)
+        scheduler = subprocess.Popen(executable('param_node') + ['--schedule', schedule],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                      stdin=subprocess.DEVNULL)
-        # Spin while it works, so that the probe sees every run's status as it happens.
-        probe.wait_for(lambda: scheduler.poll() is not None, 240.0, 'param_node to finish')
+        # Spin while it works, so that the probe sees every run's messages as they happen.
+        probe.wait_for(lambda: scheduler.poll() is not None, timeout, 'param_node to finish')
         stderr = scheduler.stderr.read()
         probe.spin_for(0.3)
     finally:
         assert stop(sim) == 0
-    assert scheduler.returncode == 0, stderr
+    return scheduler.returncode, stderr
+
+
+def test_table5_schedule_runs_to_the_end(probe):
+    code, stderr = _schedule_against_sim(probe, 'table5', {'real_time_factor': 0.0}, 240.0)
+    assert code == 0, stderr
     cases = load_schedule('table5').cases
     assert f'case {len(cases)}/{len(cases)} done' in stderr
     finished = {s.run_id for s in probe.messages['sim/status'] if s.finished}
@@ -78,21 +87,13 @@ def test_timed_steps_change_a_running_simulation(tmp_path):
     # 2 x 10 ms at 90 m/s is 1.8 m of travel.
     rclpy.init()
     probe = Probe('steps_probe', topics=('sim/status', 'vehicle/state'))
-    sim = start_node('sim_node', params={'start_paused': True})
     try:
-        probe.wait_ready()
-        probe.wait_matched(('vehicle/state',))
-        scheduler = subprocess.Popen(executable('param_node') + ['--schedule', 'speed_and_stiffness_steps'],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                     stdin=subprocess.DEVNULL)
-        probe.wait_for(lambda: scheduler.poll() is not None, 60.0, 'param_node to finish')
-        stderr = scheduler.stderr.read()
-        probe.spin_for(0.3)
+        code, stderr = _schedule_against_sim(probe, 'speed_and_stiffness_steps', {}, 60.0,
+                                             matched=('vehicle/state',))
     finally:
-        assert stop(sim) == 0
         probe.destroy_node()
         rclpy.shutdown()
-    assert scheduler.returncode == 0, stderr
+    assert code == 0, stderr
     assert 'step 3/3' in stderr and 'schedule speed_and_stiffness_steps done' in stderr
     run = max(s.run_id for s in probe.messages['sim/status'])
     states = [v for v in probe.messages['vehicle/state'] if v.run_id == run]
