@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import array
 import math
+import signal
 import sys
 import time
 from typing import Any
@@ -17,9 +18,11 @@ from typing import Any
 import numpy as np
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
@@ -116,9 +119,9 @@ class SimNode(Node):
         self.pub_status = self.create_publisher(SimStatus, 'sim/status', STREAM_QOS)
         self.pub_run_info = self.create_publisher(RunInfo, 'sim/run_info', RUN_INFO_QOS)
         self.pub_clock = self.create_publisher(Clock, '/clock', STREAM_QOS)
-        self.published = {pub.topic_name: 0 for pub in (
-            self.pub_deflection, self.pub_vehicle, self.pub_contact, self.pub_jumping,
-            self.pub_status, self.pub_run_info, self.pub_clock)}
+        self.streams = (self.pub_deflection, self.pub_vehicle, self.pub_contact, self.pub_jumping,
+                        self.pub_status, self.pub_run_info, self.pub_clock)
+        self.published = {pub.topic_name: 0 for pub in self.streams}
         self.create_service(Trigger, 'sim/reset', self._on_reset)
         self.create_service(SetBool, 'sim/pause', self._on_pause)
         self.timer = self.create_timer(1.0 / self.rate_hz, self._on_tick)
@@ -230,6 +233,15 @@ class SimNode(Node):
         publisher.publish(msg)
         self.published[publisher.topic_name] += 1
 
+    def drain(self, timeout_s: float = 0.5) -> bool:
+        """Wait until reliable subscribers acknowledged everything published (on exit).
+
+        Live subscribers on this machine acknowledge within milliseconds; a subscriber whose
+        process has gone is only dropped after its lease, so the wait is bounded.
+        """
+        timeout = Duration(seconds=timeout_s)
+        return all(pub.wait_for_all_acked(timeout) for pub in self.streams)
+
     def publication_report(self) -> str:
         """Messages published per topic since start-up (what a lossless recording must hold)."""
         return 'sim_node published: ' + ', '.join(f'{t} {n}' for t, n in sorted(self.published.items()))
@@ -332,23 +344,32 @@ def main(args=None) -> None:
               'Parameters: rate_hz, real_time_factor, publish_when_finished, start_paused and every '
               'model parameter of config/default.yaml (see `rail-mem-study run --help`).')
         return
-    rclpy.init(args=args)
+    # Signals are handled here, not by rclpy, so that the context is still valid when they
+    # arrive and the last messages can be delivered before the node goes.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for signum in (signal.SIGINT, signal.SIGTERM):   # SIGINT too: a shell may have ignored it
+        signal.signal(signum, _interrupt)
     node, code = None, 0
     try:
         node = SimNode()
         spin_until_shutdown(node)
-    except KeyboardInterrupt:   # during start-up, before spinning
+    except KeyboardInterrupt:   # SIGINT or SIGTERM
         pass
     except SystemExit as err:  # a start-up configuration error: its message, no traceback
         print(err, file=sys.stderr)
         code = 2
     finally:
         if node is not None:
+            node.drain()
             print(node.publication_report(), file=sys.stderr, flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
     if code:
         sys.exit(code)
+
+
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
 
 
 if __name__ == '__main__':
