@@ -37,10 +37,6 @@ CONTACT_FIELDS = ('time', 'position', 'contact_force', 'in_contact', 'rail_defle
 EXIT_OK, EXIT_NO_RESULT, EXIT_BAD_BAG = 0, 1, 2
 
 
-class AnalysisError(Exception):
-    """The recording cannot be analysed as asked (gap in the steps, no simulator topics)."""
-
-
 @dataclass
 class Run:
     """One run of a recording: its configuration, contact history and summary."""
@@ -52,12 +48,11 @@ class Run:
     first_step: int | None = None
     next_step: int | None = None
     static_load: float = math.nan
+    last_stamp: float = -math.inf                                    # of the last contact/state
     complete: bool = False
     problem: str = ''
     summary: dict[str, Any] = field(default_factory=dict)
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
-
-    last_stamp: float = -math.inf                                     # of the last contact/state
 
     @property
     def effective_revisions(self) -> list[dict[str, Any]]:

@@ -17,10 +17,10 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from rail_mem_sim.nodes import MATCHED_ALL
+
 PROG = 'rail-mem-pipeline'
 _STAGE_TIMEOUT_S = 20.0
-#: What recorder_node logs once every recorded topic has a matched publisher.
-MATCHED_ALL = 'matched publishers on all'
 
 
 class PipelineError(RuntimeError):
@@ -118,17 +118,16 @@ def run(options: argparse.Namespace) -> int:
         if code != 0:
             raise PipelineError(f'param_node failed with exit code {code}: {scheduler.tail()}')
     finally:
-        # sim_node first, so that the recorder still receives its last messages.
-        for stage in reversed(stages):
-            if stage.name != 'recorder_node':
-                stage.stop()
-        time.sleep(0.5)
-        for stage in stages:
-            if stage.name == 'recorder_node':
-                code = stage.stop()
-                _say(f'recorder: {stage.tail(3).strip()}')
-                if code != 0:
-                    raise PipelineError(f'recorder_node failed with exit code {code}: {stage.tail()}')
+        # The nodes first (the recorder is stages[0]), so that it still receives their last
+        # messages, and a moment for it to write what it has queued.
+        for stage in reversed(stages[1:]):
+            stage.stop()
+        if stages:
+            time.sleep(0.5)
+            code = stages[0].stop()
+            _say(f'recorder: {stages[0].tail(3).strip()}')
+            if code != 0:
+                raise PipelineError(f'recorder_node failed with exit code {code}: {stages[0].tail()}')
     _say(f'simulation and recording took {time.monotonic() - started:.1f} s; analysing {bag}')
     analysis = subprocess.run(_command('rail-mem-analyze') + [str(bag), '--out', str(out_dir),
                               '--json', str(out_dir / 'table.json')], stdin=subprocess.DEVNULL)

@@ -20,10 +20,7 @@ from typing import Any, Mapping
 
 import yaml
 
-from rail_mem_sim.model.params import ConfigError, flatten
-
-# Discretisation settings are read-only in sim_node; a case must agree with the node on them.
-FIXED_KEYS = ('mesh.length', 'mesh.elements', 'solver.dt')
+from rail_mem_sim.model.params import DISCRETISATION_KEYS, ConfigError, flatten
 _TOP_KEYS = {'name', 'description', 'grid', 'cases', 'steps', 'initial', 'reset_first', 'until_finished'}
 
 
@@ -88,9 +85,10 @@ def _values(raw: Any, where: str) -> dict[str, Any]:
 def _grid_cases(table: str) -> tuple[list[Case], dict[str, Any]]:
     from rail_mem_sim.study import grid_configs  # the study's own expansion: one source of truth
     labels, configs = grid_configs(table)
-    cases = [Case(dict(label), {k: v for k, v in cfg.items() if k not in FIXED_KEYS})
+    # The discretisation is read-only in sim_node: a case must agree with the node on it.
+    cases = [Case(dict(label), {k: v for k, v in cfg.items() if k not in DISCRETISATION_KEYS})
              for label, cfg in zip(labels, configs, strict=True)]
-    fixed = {k: configs[0][k] for k in FIXED_KEYS} if configs else {}
+    fixed = {k: configs[0][k] for k in DISCRETISATION_KEYS} if configs else {}
     return cases, fixed
 
 
@@ -127,9 +125,9 @@ def load_schedule(name_or_path: str) -> Schedule:
         cases, fixed = _grid_cases(str(raw['grid']))
         return Schedule(name, cases=cases, initial=initial, fixed=fixed)
     if 'cases' in raw:
-        cases = [Case(_values(c.get('set') if isinstance(c, Mapping) else None, f'case {i}'),
-                      _values(c.get('set') if isinstance(c, Mapping) else None, f'case {i}'))
-                 for i, c in enumerate(raw['cases'] or [], start=1)]
+        sets = [_values(c.get('set') if isinstance(c, Mapping) else None, f'case {i}')
+                for i, c in enumerate(raw['cases'] or [], start=1)]
+        cases = [Case(values, values) for values in sets]
         return Schedule(name, cases=cases, initial=initial)
     return Schedule(name, steps=_steps(raw['steps']), initial=initial,
                     reset_first=bool(raw.get('reset_first', True)),

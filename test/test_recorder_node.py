@@ -22,6 +22,7 @@ from mcap_ros2.reader import read_ros2_messages  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 
 from rail_mem_sim import analysis  # noqa: E402
+from rail_mem_sim.nodes import MATCHED_ALL  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 PUBLISHED_TOPICS = ('/contact/state', '/rail/deflection', '/vehicle/state', '/sim/status',
@@ -85,10 +86,10 @@ def wait_ready(recorder, timeout=15.0):
 def wait_matched(recorder, timeout=20.0):
     """Wait until the recorder has a matched publisher on every topic (its own report)."""
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and 'matched publishers on all' not in recorder_log(recorder):
+    while time.monotonic() < deadline and MATCHED_ALL not in recorder_log(recorder):
         assert recorder.poll() is None, recorder_log(recorder)
         time.sleep(0.05)
-    assert 'matched publishers on all' in recorder_log(recorder), recorder_log(recorder)
+    assert MATCHED_ALL in recorder_log(recorder), recorder_log(recorder)
 
 
 def publish(count, rate, *extra):

@@ -151,6 +151,10 @@ def _yaml(text_or_stream, source: str = "YAML text"):
         raise ConfigError(f"{source}:{where}: not valid YAML ({problem})") from None
 
 
+#: The discretisation: fixed for the lifetime of a simulator (read-only in sim_node).
+DISCRETISATION_KEYS = ("mesh.length", "mesh.elements", "solver.dt")
+
+
 def iter_schema() -> Iterator[Parameter]:
     """Parameters in declaration order (for ROS parameter declarations and CLI help)."""
     return iter(SCHEMA.values())

@@ -192,6 +192,16 @@ class TrackVehicleModel:
         return self.rail.location.phase
 
     @property
+    def in_contact(self) -> bool:
+        """Whether the wheel touched the rail at the last step (always, for a moving force)."""
+        return self.moving_force or self.indentation > 0.0
+
+    @property
+    def contact_deflection(self) -> float:
+        """Rail deflection at the contact point r = 0 (m, down +)."""
+        return float(self.u[self.rail.contact_dof])
+
+    @property
     def episode_count(self) -> int:
         """Loss-of-contact episodes since the start (the one in progress included)."""
         return self.episodes.count

@@ -26,8 +26,14 @@ class StepPacer:
         self._history: deque[tuple[float, float]] = deque(maxlen=200)
 
     def anchor(self, wall: float, steps_done: int) -> None:
-        """Restart pacing from this moment (start, resume, reset, change of rtf)."""
+        """Pace from this moment on."""
         self._anchor_wall, self._anchor_steps = wall, steps_done
+
+    def restart(self, wall: float, steps_done: int) -> None:
+        """Pace afresh from this moment (resume, reset, change of rtf), forgetting the achieved
+        rate measured before it."""
+        self.anchor(wall, steps_done)
+        self._history.clear()
 
     def steps_due(self, wall: float, steps_done: int) -> int:
         """Steps to take now, given the wall time and the steps taken since the anchor's run."""
@@ -55,7 +61,3 @@ class StepPacer:
             return 0.0
         (w0, s0), (w1, s1) = self._history[0], self._history[-1]
         return (s1 - s0) / (w1 - w0) if w1 > w0 else 0.0
-
-    def forget(self) -> None:
-        """Drop the achieved-rate history (after a pause or a reset)."""
-        self._history.clear()

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import rclpy
@@ -44,12 +43,6 @@ class ScheduleError(RuntimeError):
         self.code = code
 
 
-@dataclass
-class _Latest:
-    status: SimStatus | None = None
-    received: int = field(default=0)
-
-
 class ParamNode(Node):
     """Applies a schedule to sim_node through its parameter and reset/pause services."""
 
@@ -60,13 +53,12 @@ class ParamNode(Node):
         self.params = AsyncParameterClient(self, target)
         self.reset_client = self.create_client(Trigger, 'sim/reset')
         self.pause_client = self.create_client(SetBool, 'sim/pause')
-        self.latest = _Latest()
+        self.status: SimStatus | None = None
         self.create_subscription(SimStatus, 'sim/status', self._on_status,
                                  QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
 
     def _on_status(self, msg: SimStatus) -> None:
-        self.latest.status = msg
-        self.latest.received += 1
+        self.status = msg
 
     # --- waiting helpers ---------------------------------------------------------------------
     def _spin_until(self, done: Callable[[], bool], timeout_s: float, what: str, code: int) -> None:
@@ -84,7 +76,7 @@ class ParamNode(Node):
         """Block until sim_node's services and status topic are up."""
         self.get_logger().info(f'waiting up to {self.wait_s:g} s for {self.target}')
         ready = lambda: (self.params.services_are_ready() and self.reset_client.service_is_ready()
-                         and self.pause_client.service_is_ready() and self.latest.status is not None)
+                         and self.pause_client.service_is_ready() and self.status is not None)
         try:
             self._spin_until(ready, self.wait_s, f'{self.target} (is it running, same ROS_DOMAIN_ID?)',
                              EXIT_NO_SIM)
@@ -104,24 +96,24 @@ class ParamNode(Node):
 
     def reset_and_run(self) -> int:
         """Reset sim_node, make sure it runs, and return the new run id."""
-        before = self.latest.status.run_id
+        before = self.status.run_id
         response = self._call(self.reset_client.call_async(Trigger.Request()), 'sim/reset')
         if not response.success:
             raise ScheduleError(f'sim/reset failed: {response.message}', EXIT_REFUSED)
         self._call(self.pause_client.call_async(SetBool.Request(data=False)), 'sim/pause')
-        self._spin_until(lambda: self.latest.status.run_id > before, self.wait_s,
+        self._spin_until(lambda: self.status.run_id > before, self.wait_s,
                          'the new run to start', EXIT_TIMEOUT)
-        return self.latest.status.run_id
+        return self.status.run_id
 
     def wait_finished(self, run_id: int) -> SimStatus:
         """Follow run ``run_id`` to its end; a numerical failure ends the schedule."""
         def done() -> bool:
-            status = self.latest.status
+            status = self.status
             if status.run_id == run_id and status.last_error:
                 raise ScheduleError(f'run {run_id} failed in sim_node: {status.last_error}', EXIT_REFUSED)
             return status.run_id == run_id and status.finished
         self._spin_until(done, self.run_timeout_s, f'run {run_id} to finish', EXIT_TIMEOUT)
-        return self.latest.status
+        return self.status
 
     # --- schedules ---------------------------------------------------------------------------
     def check_fixed(self) -> None:
@@ -159,10 +151,10 @@ class ParamNode(Node):
         if self.schedule.reset_first:
             run_id = self.reset_and_run()
         else:
-            run_id = self.latest.status.run_id
+            run_id = self.status.run_id
         for index, step in enumerate(self.schedule.steps, start=1):
             def reached() -> bool:
-                status = self.latest.status
+                status = self.status
                 return (status.run_id != run_id or status.finished
                         or (step.at_time is not None and status.sim_time >= step.at_time)
                         or (step.at_distance is not None and status.distance >= step.at_distance))

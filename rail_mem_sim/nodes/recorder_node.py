@@ -25,6 +25,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 from rclpy.utilities import remove_ros_args
 
 from rail_mem_sim import bagio
+from rail_mem_sim.nodes import MATCHED_ALL
 from rail_mem_sim.nodes.spinning import spin_until_shutdown
 
 #: The simulator's topics and their types (sim_node's topic contract).
@@ -136,7 +137,7 @@ class RecorderNode(Node):
                 self.unmatched.discard(stream.topic_name)
                 self.get_logger().info(f'matched a publisher on {stream.topic_name}')
         if not self.unmatched and not self.waiting:
-            self.get_logger().info(f'matched publishers on all {len(self.streams)} topics')
+            self.get_logger().info(f'{MATCHED_ALL} {len(self.streams)} topics')
             self.destroy_timer(self.match_timer)
 
     # --- the hot path ------------------------------------------------------------------------

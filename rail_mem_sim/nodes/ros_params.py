@@ -13,10 +13,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter
 
-from rail_mem_sim.model.params import Parameter, iter_schema
-
-# Settings that shape the discretisation cannot change while the node runs (not even by reset).
-READ_ONLY_PREFIXES = ('mesh.', 'solver.dt')
+from rail_mem_sim.model.params import DISCRETISATION_KEYS, Parameter, iter_schema
 
 _ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE,
               'int': ParameterType.PARAMETER_INTEGER,
@@ -25,7 +22,7 @@ _ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE,
 
 def is_read_only(p: Parameter) -> bool:
     """True for parameters fixed for the lifetime of the node."""
-    return p.name.startswith(READ_ONLY_PREFIXES)
+    return p.name in DISCRETISATION_KEYS
 
 
 def when_applied(p: Parameter) -> str:

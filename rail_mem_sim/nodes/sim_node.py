@@ -66,7 +66,6 @@ class SimNode(Node):
         self.paused = bool(self.get_parameter('start_paused').value)
         self.last_error = ''
         self.model = TrackVehicleModel(self.config)
-        self.in_contact = True
         self.pacer = StepPacer(self.config['solver.dt'], self.rate_hz,
                                self.get_parameter('real_time_factor').value)
         self._make_interfaces()
@@ -141,8 +140,7 @@ class SimNode(Node):
         for p in params:
             if p.name == 'real_time_factor':
                 self.pacer.rtf = float(p.value)
-                self.pacer.anchor(time.monotonic(), self.model.steps)
-                self.pacer.forget()
+                self.pacer.restart(time.monotonic(), self.model.steps)
         if not changes:
             return
         self.config = validate({**self.config, **changes})
@@ -165,12 +163,10 @@ class SimNode(Node):
     def _on_reset(self, request, response):
         self.clock_offset += self.model.time
         self.model = TrackVehicleModel(self.config)
-        self.in_contact = True
         self.run_id += 1
         self.revision = 0
         self.last_error = ''
-        self.pacer.anchor(time.monotonic(), 0)
-        self.pacer.forget()
+        self.pacer.restart(time.monotonic(), 0)
         self._publish_run_info('reset')
         response.success, response.message = True, f'run {self.run_id} started from the steady state'
         self.get_logger().info(response.message)
@@ -182,8 +178,7 @@ class SimNode(Node):
             response.message = f'cannot resume after a numerical failure ({self.last_error}): call sim/reset'
             return response
         self.paused = bool(request.data)
-        self.pacer.anchor(time.monotonic(), self.model.steps)
-        self.pacer.forget()
+        self.pacer.restart(time.monotonic(), self.model.steps)
         response.success, response.message = True, 'paused' if self.paused else 'running'
         return response
 
@@ -224,7 +219,6 @@ class SimNode(Node):
             return 0, 0.0
         compute_s = time.perf_counter() - start
         if len(batch.time):
-            self.in_contact = bool(batch.in_contact[-1])
             self._publish_contact(batch)
         return len(batch.time), compute_s
 
@@ -285,8 +279,7 @@ class SimNode(Node):
         rail.r_start = float(r[0])
         rail.node_spacing = float(r[1] - r[0])
         rail.deflection = _doubles(deflection)
-        # The load sits on the middle node of the moving mesh (r = 0).
-        rail.contact_deflection = float(deflection[len(deflection) // 2])
+        rail.contact_deflection = model.contact_deflection
         x0 = self.config['transition.position']
         rail.transition_r = float(x0 - model.position) if self.config['transition.stiffness_ratio'] != 1.0 else math.nan
         self._send(self.pub_deflection, rail)
@@ -302,7 +295,7 @@ class SimNode(Node):
             for quantity in ('displacement', 'velocity', 'acceleration'):
                 setattr(vehicle, f'{part}_{quantity}', float(state[quantity][index]))
         self._send(self.pub_vehicle, vehicle)
-        self._send(self.pub_jumping, Bool(data=not self.in_contact))
+        self._send(self.pub_jumping, Bool(data=not model.in_contact))
 
     def _publish_status(self) -> None:
         model = self.model
