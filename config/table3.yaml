@@ -1,5 +1,5 @@
 # Table 3 of Ang et al. (2014): uniform foundation, classes by amplitude x speed.
-# Layout (MODEL.md section 7): 1 s of travel is speed-dependent, so the run length is set per
+# Layout (docs/THEORY.md §7): 1 s of travel is speed-dependent, so the run length is set per
 # speed as distance = speed * 1 s by the study (key run.duration); episodes counted from the start.
 # Read with rail_mem_sim.model.params.load_grid("config/table3.yaml").
 base: default.yaml

@@ -1,5 +1,5 @@
 # Table 5 of Ang et al. (2014): transition at 90 m/s, classes by amplitude x stiffness ratio.
-# Layout (MODEL.md section 7): x0 = 45 m, run to x0 + 45 m, episodes counted for x >= x0 - 5 m,
+# Layout (docs/THEORY.md §7): x0 = 45 m, run to x0 + 45 m, episodes counted for x >= x0 - 5 m,
 # class S when an episode still starts within the last 15 m of travel.
 # Read with rail_mem_sim.model.params.load_grid("config/table5.yaml").
 base: default.yaml

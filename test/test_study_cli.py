@@ -40,7 +40,7 @@ def test_run_prints_the_summary_json(capsys):
 
 
 def test_smooth_track_stays_at_the_static_load(capsys):
-    # Steady-state start on a smooth uniform track: F_c = W throughout (MODEL.md section 6).
+    # Steady-state start on a smooth uniform track: F_c = W throughout (docs/THEORY.md §6).
     code, out, _ = _run(capsys, "run", *SHORT, "--set", "irregularity.amplitude=0")
     assert code == 0
     result = json.loads(out)

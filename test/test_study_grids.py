@@ -29,7 +29,7 @@ def test_every_grid_cell_is_a_published_cell(table):
 
 
 def test_table3_layout_runs_one_second_at_every_speed():
-    # MODEL.md section 7: Table 3 runs 1 s of travel, so the distance is the speed times 1 s.
+    # docs/THEORY.md §7: Table 3 runs 1 s of travel, so the distance is the speed times 1 s.
     cases, configs = study.grid_configs("table3")
     for case, config in zip(cases, configs):
         assert config["solver.distance"] == pytest.approx(case["speed_m_s"] * 1.0)
