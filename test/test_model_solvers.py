@@ -1,28 +1,65 @@
-"""The linear solves of the Newmark step against direct solves of the assembled matrix."""
+"""The compiled step's linear algebra against dense solves of independently assembled matrices."""
 import numpy as np
 import pytest
 
-from rail_mem_sim.model import banded
-from rail_mem_sim.model.beam import partial_integral_polynomials
-from rail_mem_sim.model.foundation import locate
+from rail_mem_sim.model import banded, kernel
+from rail_mem_sim.model.beam import MovingElementRail, partial_integral_polynomials
+from rail_mem_sim.model.foundation import FoundationProfile
 from rail_mem_sim.model.hermite import partial_integrals
+from rail_mem_sim.model.newmark import NewmarkConstants
 from rail_mem_sim.model.params import load_config
 from rail_mem_sim.model.solver import TrackVehicleModel
 
-# Round-off bound for the solves: the effective matrix has condition ~1e3 and the reference
-# (LAPACK band LU with partial pivoting) its own round-off, so 1e-12 relative leaves a margin
-# of ~10x over the observed ~1e-13 while any real defect (one wrong block) shows as O(1).
+# Round-off bound for the solves: the effective matrix has condition ~1e3 and the dense
+# reference (LAPACK LU with partial pivoting) its own round-off, so 1e-12 relative leaves a
+# margin of ~10x over the observed ~1e-13 while any real defect (one wrong block, a missed
+# change point, a stale factor) shows as O(1e-3) or more.
 SOLVE_RTOL = 1e-12
-TRANSITION = {"transition.stiffness_ratio": 8.0, "transition.position": 31.0,
-              "irregularity.amplitude": 3e-4, "solver.distance": 90.0}
+CFG = load_config()
+#: Three change points inside the mesh at travel 0 (void, stiff bridge, soft approach), and
+#: three contact DOFs (rear, middle and front of the mesh).
+POINTS, RATIOS = [-12.34, 3.05, 17.777], [0.2, 8.0, 2.0]
 
 
 def _relative_error(x, reference):
     return np.max(np.abs(x - reference)) / np.max(np.abs(reference))
 
 
-def _model(**overrides):
-    return TrackVehicleModel(load_config(overrides={**TRANSITION, **overrides}))
+def _rail(contact_dofs=(400, 600, 880)):
+    nm = NewmarkConstants(CFG["solver.dt"])
+    rail = MovingElementRail(CFG, nm, contact_dofs=list(contact_dofs))
+    rail.configure(FoundationProfile.from_ratios(CFG, POINTS, RATIOS), 0.0, 90.0, 0.0)
+    return rail
+
+
+def _dense(rail, position, speed, accel):
+    """Dense effective and damping matrices by Gauss quadrature on every foundation piece."""
+    i, m, nm, l = rail.integrals, rail.mass_per_length, rail.newmark, rail.element_length
+    profile = FoundationProfile.from_ratios(CFG, POINTS, RATIOS)
+    a, c = np.zeros((rail.n_dof, rail.n_dof)), np.zeros((rail.n_dof, rail.n_dof))
+    for e in range(rail.elements):
+        r0 = rail.nodes[e]
+        cuts = sorted({0.0, 1.0} | {(x - position - r0) / l for x in profile.points
+                                    if 0.0 < (x - position - r0) / l < 1.0})
+        k_nn = c_nn = c_ndn = 0.0
+        for lo, hi in zip(cuts[:-1], cuts[1:]):
+            seg = np.searchsorted(profile.points, position + r0 + 0.5 * (lo + hi) * l)
+            nn, ndn = partial_integrals(l, lo, hi)
+            k_nn = k_nn + profile.stiffness[seg] * nn
+            c_nn, c_ndn = c_nn + profile.damping[seg] * nn, c_ndn + profile.damping[seg] * ndn
+        damp = c_nn - 2.0 * m * speed * i["NdN"]
+        stiff = (rail.flexural_rigidity * i["ddNddN"] - m * speed**2 * i["dNdN"]
+                 - m * accel * i["NdN"] - speed * c_ndn + k_nn)
+        d = slice(2 * e, 2 * e + 4)
+        a[d, d] += stiff + nm.c_v * damp + nm.c_a * m * i["NN"]
+        c[d, d] += damp
+    a[rail.fixed_dofs], a[:, rail.fixed_dofs], c[rail.fixed_dofs] = 0.0, 0.0, 0.0
+    a[rail.fixed_dofs, rail.fixed_dofs] = 1.0
+    mass = np.zeros_like(a)
+    for e in range(rail.elements):
+        mass[2 * e:2 * e + 4, 2 * e:2 * e + 4] += m * i["NN"]
+    mass[rail.fixed_dofs] = 0.0
+    return a, c, mass
 
 
 def test_split_element_polynomial_matches_quadrature():
@@ -35,75 +72,58 @@ def test_split_element_polynomial_matches_quadrature():
         assert np.allclose(np.tensordot(powers, ndn_poly, 1), ndn, rtol=0, atol=1e-15)
 
 
-@pytest.mark.parametrize("factor", [banded.BandLU.factor, banded.BandLU.unpivoted,
-                                    banded.BandUL.factor])
-def test_unpivoted_factorisations_solve_the_band_matrix(factor):
-    rail = _model().rail
-    ab = rail.uniform_band(2)
-    b = np.random.default_rng(1).standard_normal(rail.n_dof)
-    assert _relative_error(factor(ab).solve(b), banded.PivotedBandSolver(ab).solve(b)) < SOLVE_RTOL
+@pytest.mark.parametrize("steps", [1, 40])
+def test_ramp_step_with_three_change_points_and_contacts_is_the_dense_solve(steps):
+    # A ramp 90 -> 50 m/s at -5 m/s^2: every step has a new (v, a) and moves all three change
+    # points (by 0.045 m, so element boundaries are crossed within 40 steps).
+    rail, nm = _rail(), NewmarkConstants(CFG["solver.dt"])
+    par = TrackVehicleModel(CFG)._par
+    rng = np.random.default_rng(3)
+    speed, position = 90.0, 0.0
+    for _ in range(steps):
+        position += speed * nm.dt - 0.5 * 5.0 * nm.dt**2
+        speed -= 5.0 * nm.dt
+        rail.state.pq[:] = rng.standard_normal(2 * rail.n_dof)
+        rail.state.pq[np.r_[rail.fixed_dofs, rail.n_dof + rail.fixed_dofs]] = 0.0  # clamped
+        assert kernel.rail_step(rail.state, par, position, speed, -5.0, True) == -1
+    a, c, mass = _dense(rail, position, speed, -5.0)
+    p, q = rail.history_buffer
+    rhs = nm.mass_scale * mass @ p + nm.damping_scale * c @ q
+    assert _relative_error(rail.state.u, np.linalg.solve(a, rhs)) < SOLVE_RTOL
+    dofs = rail.state.contact_dofs
+    unit = np.linalg.solve(a, np.eye(rail.n_dof)[:, dofs]).T
+    assert _relative_error(rail.state.responses, unit) < SOLVE_RTOL
+    assert _relative_error(rail.state.compliance, unit[:, dofs].T) < SOLVE_RTOL
 
 
-@pytest.mark.parametrize("offset", [
-    0.05,            # inside the rear end element
-    0.1,             # on the second node
-    0.13,            # inside the second element (its front neighbour is clamped-free)
-    29.95,           # just behind the contact node
-    30.0,            # on the contact node
-    30.0004,         # just ahead of it, inside the contact node's element
-    30.3,            # on a node ahead of the contact point
-    59.85,           # inside the element before the last
-    59.999,          # inside the front end element
-])
-def test_twisted_solve_is_the_direct_solve_of_the_current_matrix(offset):
-    # Transition at r0 = r_start + offset (m from the rear end of the 60 m mesh).
-    model = _model()
-    rail, solver = model.rail, model._twisted
-    assert solver is not None
-    location = locate(rail.nodes[0] + offset, rail.nodes[0], rail.element_length, rail.elements)
-    assert location.phase == 2
-    rail.move_transition(location, update_band=False)
-    # reference: the same matrix assembled afresh from every element block
-    fresh = _model().rail
-    fresh.configure(rail.speed, rail.acceleration, rail.props, location)
-    reference = banded.PivotedBandSolver(fresh.keff_band)
-    b = np.random.default_rng(2).standard_normal(rail.n_dof)
-    b[rail.fixed_dofs] = 0.0
-    solver.rhs[:] = b
-    x, g = solver.solve(location, rail.eff_blocks[location.element])
-    unit = np.zeros(rail.n_dof)
-    unit[rail.contact_dof] = 1.0
-    assert _relative_error(x, reference.solve(b)) < SOLVE_RTOL
-    assert _relative_error(g, reference.solve(unit)) < SOLVE_RTOL
+def test_factorisation_restarted_at_a_row_equals_the_full_one_bit_for_bit():
+    st = _rail().state
+    lu, inv = st.lu.copy(), st.inv.copy()
+    st.bands[kernel.EFF, 703:, :] *= 1.01         # entries with row and column >= 700 only
+    banded.factor_from(st.bands[kernel.EFF], lu, inv, 700)
+    banded.factor_from(st.bands[kernel.EFF], st.lu, st.inv, 0)
+    assert np.array_equal(lu[700:], st.lu[700:]) and np.array_equal(inv, st.inv)
 
 
-class _RefactoringModel(TrackVehicleModel):
-    """The same model factoring the updated band matrix after every move of the transition."""
-
-    def _configure(self):
-        super()._configure()
-        self._twisted = None
-        self._rhs = np.zeros(self.rail.n_dof)
-        self._factor()
+def test_zero_pivot_is_reported_with_its_column():
+    st = _rail().state
+    st.bands[kernel.EFF, 123, :] = 0.0
+    assert banded.factor_from(st.bands[kernel.EFF], st.lu, st.inv, 0) == 123
 
 
-def test_run_through_all_phases_matches_refactoring_every_step():
-    # Smooth track (no loss of contact, so no chaotic amplification of round-off): the two
-    # routes solve the same matrices and must agree to round-off over the whole passage.
-    cfg = load_config(overrides={**TRANSITION, "irregularity.amplitude": 0.0, "solver.distance": 70.0})
-    fast, slow = TrackVehicleModel(cfg), _RefactoringModel(cfg)
-    assert fast._twisted is not None
-    a, b = fast.advance(10**6), slow.advance(10**6)
-    assert fast.transition_phase == 3
-    assert np.max(np.abs(a.contact_force - b.contact_force)) < 1e-9 * fast.static_load
-    assert _relative_error(fast.u, slow.u) < 1e-9
-
-
-def test_speed_ramp_refactors_and_constant_speed_returns_to_twisted_solve():
-    model = _model(**{"vehicle.max_acceleration": 20.0})
+def test_incremental_updates_equal_a_fresh_assembly_bit_for_bit():
+    # Through a ramp and its end (a = 0 again) the bands are updated row by row; a rail
+    # assembled afresh at the final state must hold the same bits.
+    model = TrackVehicleModel(load_config(overrides={"transition.stiffness_ratio": 8.0,
+                                                     "transition.position": 31.0,
+                                                     "vehicle.max_acceleration": 20.0}))
     model.advance(100)
     model.set_target_speed(80.0)
     model.advance(5)
-    assert model.acceleration != 0.0 and model._twisted is None
+    assert model.acceleration != 0.0
     model.advance(1000)
-    assert model.speed == 80.0 and model._twisted is not None
+    assert model.speed == 80.0 and model.acceleration == 0.0 and model.transition_phase == 2
+    fresh = MovingElementRail(model.config, model.newmark)
+    fresh.configure(FoundationProfile.from_config(model.config), model.position, 80.0, 0.0)
+    for name in ("bands", "lu", "inv", "responses"):
+        assert np.array_equal(getattr(model.rail.state, name), getattr(fresh.state, name)), name

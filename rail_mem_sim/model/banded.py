@@ -1,202 +1,132 @@
-"""Band matrices: assembly from element blocks and the linear solves of the Newmark step.
+"""Band matrices of the rail: row storage, assembly from element blocks, no-pivot LU, solves.
 
-Storage follows LAPACK's general band layout with room for pivoting fill-in
-(``A[i, j]`` at ``ab[2*kl + i - j, j]`` with ``kl = ku = 3``), so an assembled array can go
-straight to ``dgbtrf``.
+Storage is by rows, ``R[i, q] = A[i, i + q - HALF]`` for ``q = 0 .. 2 HALF`` (half-bandwidth
+``HALF = 3``: two DOFs per node, neighbouring nodes coupled), so every row of a product or a
+factorisation is one contiguous run of seven numbers. Factors share the layout: ``F[i, q]``
+holds ``L[i, i + q - 3]`` for ``q < 3`` (unit lower ``L``, diagonal implied) and
+``U[i, i + q - 3]`` for ``q >= 3``; ``inv[i] = 1 / U[i, i]``.
+
+The LU is Doolittle's, without pivoting: the effective Newmark matrix of a beam with
+length-scaled rotations is dominated by its bending and mass parts, so no row swap is needed
+(a pivot below ``PIVOT_RTOL`` times its row's size is reported, never silently used). Row
+``j`` of ``U`` and column ``j`` of ``L`` depend only on rows and columns ``<= j`` of ``A``
+and on earlier factors, so after a change confined to rows and columns ``>= k`` the
+factorisation restarts at ``k`` and gives the same bits as a full one.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import blas, lapack
 
-KL = KU = 3
-ROWS = 2 * KL + KU + 1
-_DIAG = KL + KU  # row of the main diagonal in LAPACK band storage
+from ._jit import jit
 
-
-def element_dofs(elements: int) -> np.ndarray:
-    """Global DOF numbers ``(element, 4)`` for DOFs ``[w_j, l theta_j, w_j+1, l theta_j+1]``."""
-    return 2 * np.arange(elements)[:, None] + np.arange(4)[None, :]
+HALF = 3
+WIDTH = 2 * HALF + 1
+#: A pivot smaller than this times the 1-norm of its row of A counts as zero.
+PIVOT_RTOL = 1e-13
 
 
-def band_index(dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Band storage indices ``(rows, cols)``, each ``(elements, 4, 4)``, of element blocks."""
-    rows = dofs[:, :, None]
-    cols = dofs[:, None, :]
-    return np.broadcast_to(_DIAG + rows - cols, (dofs.shape[0], 4, 4)), \
-        np.broadcast_to(cols, (dofs.shape[0], 4, 4))
+@jit
+def assemble_rows(band, blocks, free, first, last):
+    """Rows ``first..last`` of ``band`` := sum of element blocks ``(elements, 4, 4)``.
+
+    Element ``e`` holds DOFs ``2e .. 2e+3``; entries in a row or column with ``free == 0``
+    (clamped DOFs) are left out.
+    """
+    elements = blocks.shape[0]
+    band[first:last + 1, :] = 0.0
+    for e in range(max(0, (first - 2) // 2), min(elements - 1, last // 2) + 1):
+        for a in range(4):
+            i = 2 * e + a
+            if i < first or i > last or free[i] == 0.0:
+                continue
+            for b in range(4):
+                if free[2 * e + b] != 0.0:
+                    band[i, 2 * e + b - i + HALF] += blocks[e, a, b]
 
 
-def band_add(ab: np.ndarray, blocks: np.ndarray, elements: np.ndarray, scale: float = 1.0) -> None:
-    """Add ``scale * blocks[i]`` of element ``elements[i]`` into band storage ``ab`` in place."""
-    i, j = band_index(element_dofs_of(elements))
-    np.add.at(ab, (i, j), scale * blocks)
+@jit
+def factor_from(a, lu, inv, first):
+    """Doolittle LU of band ``a`` into ``lu``/``inv`` for rows ``>= first`` (earlier rows of
+    the factors are kept). Returns the column of a zero pivot, or -1."""
+    n = a.shape[0]
+    for j in range(first, n):
+        for m in range(j, min(j + HALF, n - 1) + 1):          # row j of U
+            s = a[j, m - j + HALF]
+            for p in range(max(0, m - HALF), j):
+                s -= lu[j, p - j + HALF] * lu[p, m - p + HALF]
+            lu[j, m - j + HALF] = s
+        pivot, size = lu[j, HALF], 0.0
+        for q in range(WIDTH):
+            size += abs(a[j, q])
+        if not abs(pivot) > PIVOT_RTOL * size:
+            return j
+        inv[j] = 1.0 / pivot
+        for i in range(j + 1, min(j + HALF, n - 1) + 1):      # column j of L
+            s = a[i, j - i + HALF]
+            for p in range(max(0, i - HALF), j):
+                s -= lu[i, p - i + HALF] * lu[p, j - p + HALF]
+            lu[i, j - i + HALF] = s * inv[j]
+    return -1
 
 
-def element_dofs_of(elements: np.ndarray) -> np.ndarray:
-    """DOF numbers ``(len(elements), 4)`` of the given element indices."""
-    return 2 * np.asarray(elements)[:, None] + np.arange(4)[None, :]
+@jit
+def solve_in_place(lu, inv, x, first):
+    """Overwrite ``x`` by ``A^-1 x`` from the factors; ``x`` must be zero before ``first``
+    (a unit vector at ``first`` skips the empty part of the forward sweep)."""
+    n = x.shape[0]
+    for i in range(first + 1, n):
+        s = x[i]
+        for p in range(max(first, i - HALF), i):
+            s -= lu[i, p - i + HALF] * x[p]
+        x[i] = s
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for m in range(i + 1, min(i + HALF, n - 1) + 1):
+            s -= lu[i, m - i + HALF] * x[m]
+        x[i] = s * inv[i]
 
 
-def assemble(blocks: np.ndarray, n_dof: int) -> np.ndarray:
-    """Band storage of the sum of element blocks ``(elements, 4, 4)``."""
-    ab = np.zeros((ROWS, n_dof), order="F")
-    band_add(ab, blocks, np.arange(blocks.shape[0]))
+@jit
+def matvec_add(band, x, scale, out):
+    """``out += scale * A x`` for band ``A``."""
+    n = x.shape[0]
+    for i in range(n):
+        s = 0.0
+        for q in range(max(0, HALF - i), min(WIDTH, n + HALF - i)):
+            s += band[i, q] * x[i + q - HALF]
+        out[i] += scale * s
+
+
+@jit
+def unit_responses(lu, inv, contact_dofs, responses, compliance):
+    """Rail responses to a unit force at each contact DOF and their compliance matrix.
+
+    ``responses[w]`` := ``A^-1 e_{c_w}`` (m/N per DOF); ``compliance[a, b]`` := rail
+    deflection at contact DOF ``c_a`` per newton at ``c_b`` (down +).
+    """
+    for w in range(contact_dofs.shape[0]):
+        responses[w, :] = 0.0
+        responses[w, contact_dofs[w]] = 1.0
+        solve_in_place(lu, inv, responses[w], contact_dofs[w])
+    for a in range(contact_dofs.shape[0]):
+        for b in range(contact_dofs.shape[0]):
+            compliance[a, b] = responses[b, contact_dofs[a]]
+
+
+@jit
+def superpose(u, responses, forces):
+    """``u += sum_w forces[w] * responses[w]``: the contact forces (N, pushing the rail down)
+    added to the free response."""
+    for w in range(forces.shape[0]):
+        for i in range(u.shape[0]):
+            u[i] += forces[w] * responses[w, i]
+
+
+def to_lapack(band: np.ndarray) -> np.ndarray:
+    """The same matrix in LAPACK ``(l + u + 1, n)`` band layout (``scipy.linalg.solve_banded``)."""
+    n = band.shape[0]
+    ab = np.zeros((WIDTH, n))
+    for q in range(WIDTH):                      # A[i, i + q - HALF] -> ab[2 HALF - q, i + q - HALF]
+        i = np.arange(max(0, HALF - q), min(n, n + HALF - q))
+        ab[2 * HALF - q, i + q - HALF] = band[i, q]
     return ab
-
-
-def clamp(ab: np.ndarray, dofs: np.ndarray, diagonal: float) -> None:
-    """Replace rows and columns of fixed DOFs by ``diagonal`` on the diagonal (clamped ends)."""
-    n = ab.shape[1]
-    for d in dofs:
-        for off in range(-KL, KU + 1):
-            j = d + off
-            if 0 <= j < n:
-                ab[_DIAG + d - j, j] = 0.0          # row d
-                ab[_DIAG + j - d, d] = 0.0          # column d
-        ab[_DIAG, d] = diagonal
-
-
-def band_matvec(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``A @ x`` for band storage ``ab`` (reference implementation for tests and set-up)."""
-    n = ab.shape[1]
-    y = np.zeros(n)
-    for off in range(-KL, KU + 1):       # off = j - i
-        diag = ab[_DIAG - off]
-        if off >= 0:
-            y[: n - off] += diag[off:] * x[off:]
-        else:
-            y[-off:] += diag[: n + off] * x[: n + off]
-    return y
-
-
-def to_dense(ab: np.ndarray) -> np.ndarray:
-    """Dense copy of a band matrix (tests and baselines only)."""
-    n = ab.shape[1]
-    a = np.zeros((n, n))
-    for off in range(-KL, KU + 1):
-        idx = np.arange(max(0, -off), min(n, n - off))
-        a[idx, idx + off] = ab[_DIAG - off, idx + off]
-    return a
-
-
-def reversed_band(ab: np.ndarray) -> np.ndarray:
-    """Band storage of ``J A J`` (rows and columns in reverse order) for band storage ``ab``."""
-    out = np.zeros_like(ab, order="F")
-    out[KL:] = ab[KL:][::-1, ::-1]           # A[i, j] -> A[n-1-i, n-1-j] flips both band axes
-    return out
-
-
-class PivotedBandSolver:
-    """LAPACK ``dgbtrf``/``dgbtrs`` with partial pivoting: the general, slower route."""
-
-    def __init__(self, ab: np.ndarray):
-        self.lu, self.piv, info = lapack.dgbtrf(ab, KL, KU)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"singular effective matrix (dgbtrf info={info})")
-
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        x, info = lapack.dgbtrs(self.lu, KL, KU, b, self.piv)
-        return x
-
-    def solve_in_place(self, x: np.ndarray) -> np.ndarray:
-        x[:] = self.solve(x)
-        return x
-
-
-class _BandFactors:
-    """Unit lower and unit upper band factors and a diagonal, in dtbsv layouts:
-    ``L[i, j]`` at ``lower[i - j, j]``, ``U[i, j]`` at ``upper[KU + i - j, j]``."""
-
-    def __init__(self, lower: np.ndarray, diagonal: np.ndarray, upper: np.ndarray):
-        self.lower = np.asfortranarray(lower)
-        self.diagonal = np.array(diagonal)
-        self.inv_diagonal = 1.0 / self.diagonal
-        self.upper = np.asfortranarray(upper)
-
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        """``A^-1 b`` in a new vector (the subclass's ``solve_in_place`` on a copy)."""
-        return self.solve_in_place(np.array(b, dtype=float))
-
-
-class BandLU(_BandFactors):
-    """``A = L D V`` without pivoting (unit lower ``L``, diagonal ``D``, unit upper ``V``),
-    solved by two BLAS ``dtbsv`` triangular band sweeps.
-
-    ``dgbtrs`` spends most of its time in per-column BLAS calls; two ``dtbsv`` calls on the
-    same factors are about twice as fast. The factors come from ``dgbtrf`` and are used only
-    when it did not pivot (the effective matrix of a beam with length-scaled rotations is
-    dominated by its symmetric positive definite bending part, so it does not). Both
-    factors are used untransposed, dtbsv's fastest variants here.
-    """
-
-    @classmethod
-    def factor(cls, ab: np.ndarray) -> "BandLU | None":
-        """Factor band storage ``ab`` with ``dgbtrf``; ``None`` if LAPACK had to pivot."""
-        lu, piv, info = lapack.dgbtrf(ab, KL, KU)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"singular effective matrix (dgbtrf info={info})")
-        if np.any(piv != np.arange(ab.shape[1], dtype=piv.dtype)):
-            return None
-        return cls._from_lu(lu[_DIAG:_DIAG + KL + 1], lu[KL:_DIAG + 1])
-
-    @classmethod
-    def unpivoted(cls, ab: np.ndarray) -> "BandLU":
-        """Factor band storage ``ab`` by Gaussian elimination in the given order (no pivoting).
-
-        For matrices where ``dgbtrf``'s partial pivoting would swap rows although no swap is
-        needed for stability; a scalar loop (a few ms for 1200 unknowns), so set-up only.
-        """
-        n = ab.shape[1]
-        cols = ab[KL:].T.tolist()            # cols[j][KU + i - j] = A[i, j]
-        for j in range(n):
-            col, pivot = cols[j], cols[j][KU]
-            if pivot == 0.0:
-                raise np.linalg.LinAlgError(f"zero pivot in column {j} without pivoting")
-            for i in range(j + 1, min(j + KL + 1, n)):
-                factor = col[KU + i - j] = col[KU + i - j] / pivot
-                for m in range(j + 1, min(j + KU + 1, n)):
-                    cols[m][KU + i - m] -= factor * cols[m][KU + j - m]
-        lu = np.array(cols).T                # L below row KU, U from row KU up
-        return cls._from_lu(lu[KU:], lu[:KU + 1])
-
-    @classmethod
-    def _from_lu(cls, lower: np.ndarray, upper: np.ndarray) -> "BandLU":
-        """From unit ``L`` (dtbsv lower layout) and ``U`` (dtbsv upper layout, diagonal in
-        row ``KU``): split ``U = D V``."""
-        upper = np.array(upper)
-        diagonal, n = upper[KU].copy(), upper.shape[1]
-        for d in range(1, KU + 1):              # V = D^-1 U: row i of U divided by U[i, i]
-            upper[KU - d, d:] /= diagonal[: n - d]
-        return cls(lower, diagonal, upper)
-
-    def solve_in_place(self, x: np.ndarray) -> np.ndarray:
-        """Overwrite ``x`` by ``A^-1 x`` (``x`` must be a contiguous float64 vector)."""
-        blas.dtbsv(KL, self.lower, x, lower=1, diag=1, overwrite_x=1)
-        x *= self.inv_diagonal
-        blas.dtbsv(KU, self.upper, x, diag=1, overwrite_x=1)
-        return x
-
-
-class BandUL(_BandFactors):
-    """``A = U D L`` without pivoting (unit upper ``U``, diagonal, unit lower ``L``): the LU
-    factors of ``J A J`` read in the original order, so elimination runs from the last row up.
-
-    Trailing blocks of the factors are the factors of ``A``'s trailing block, as leading
-    blocks are for :class:`BandLU`.
-    """
-
-    @classmethod
-    def factor(cls, ab: np.ndarray) -> "BandUL":
-        """Factor band storage ``ab`` from the last row up, without pivoting."""
-        # partial pivoting would swap rows in the reversed order although none is needed
-        flipped = BandLU.unpivoted(reversed_band(ab))
-        # (J L J)[i, j] = L[n-1-i, n-1-j]: flipping both axes of a lower band gives an upper one
-        return cls(flipped.upper[::-1, ::-1], flipped.diagonal[::-1], flipped.lower[::-1, ::-1])
-
-    def solve_in_place(self, x: np.ndarray) -> np.ndarray:
-        """Overwrite ``x`` by ``A^-1 x`` (``x`` must be a contiguous float64 vector)."""
-        blas.dtbsv(KU, self.upper, x, diag=1, overwrite_x=1)
-        x *= self.inv_diagonal
-        blas.dtbsv(KL, self.lower, x, lower=1, diag=1, overwrite_x=1)
-        return x

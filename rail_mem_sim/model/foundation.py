@@ -1,10 +1,17 @@
-"""Viscoelastic Winkler foundation with a stiffness transition (multi-phase procedure).
+"""Viscoelastic Winkler foundation that varies along the track: a stiffness profile.
 
-In the moving frame the transition point sits at ``r0 = x0 - s`` and sweeps backwards
-through the mesh. Phase 1: ``r0`` at or ahead of the front end, every element has ``k1``.
-Phase 2: ``r0`` inside the domain; elements ahead of it (larger ``r``) have ``k2``, elements
-behind it ``k1``, and the element containing ``r0`` is integrated piecewise. Phase 3: ``r0``
-at or behind the rear end, every element has ``k2``.
+A profile is a list of segments along the fixed coordinate x: segment 0 (``k1, c1``) up to
+the first change point, segment ``j`` from change point ``x_j`` on, each with its stiffness
+ratio ``n_j = k_j / k1`` and damping by the same rule (``transition.damping_rule``): ``c_j =
+c1 sqrt(n_j)`` (``sqrt_stiffness``, i.e. ``2 zeta sqrt(k_j m)``) or ``c_j = c1``
+(``constant``). The paper's stiffness transition is the two-segment case.
+
+In the moving frame change point ``j`` sits at ``r_j = x_j - s`` and sweeps backwards
+through the mesh; its mesh coordinate is ``rel_j = (r_j - r_rear) / l`` (element lengths from
+the rear end). An element with ``0 < rel_j - e < 1`` holds change point ``j`` and is
+integrated piecewise (exact partial-integral polynomials); every other element lies wholly in
+one segment. For the single transition: phase 1 (``rel >= elements``, all ``k1``), phase 2
+(inside), phase 3 (``rel <= 0``, all ``k2``).
 """
 from __future__ import annotations
 
@@ -13,72 +20,92 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .hermite import partial_integrals
+from ._jit import jit
 
 
 @dataclass(frozen=True)
-class FoundationProperties:
-    """Stiffness (N/m^2) and damping (N s/m^2) per length before (1) and beyond (2) x0."""
+class FoundationProfile:
+    """Change points ``points`` (m, ascending) and per-segment ``stiffness`` (N/m^2) and
+    ``damping`` (N s/m^2), one more segment than change points."""
 
-    k1: float
-    c1: float
-    k2: float
-    c2: float
+    points: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
 
     @classmethod
-    def from_config(cls, cfg: dict, stiffness_ratio: float | None = None) -> "FoundationProperties":
-        """Damping ``c = 2 zeta sqrt(k m)``; beyond x0 per ``transition.damping_rule``."""
-        n = cfg["transition.stiffness_ratio"] if stiffness_ratio is None else stiffness_ratio
+    def from_ratios(cls, cfg: dict, points, ratios) -> "FoundationProfile":
+        """Segments of ratios ``[1, *ratios]`` starting at ``points``, damping per
+        ``transition.damping_rule``."""
         k1, m = cfg["foundation.stiffness"], cfg["rail.mass_per_length"]
         c1 = 2.0 * cfg["foundation.damping_ratio"] * math.sqrt(k1 * m)
-        k2 = n * k1
-        c2 = c1 * math.sqrt(n) if cfg["transition.damping_rule"] == "sqrt_stiffness" else c1
-        return cls(k1, c1, k2, c2)
+        n = np.concatenate([[1.0], np.asarray(ratios, dtype=float)])
+        damping = c1 * np.sqrt(n) if cfg["transition.damping_rule"] == "sqrt_stiffness" else c1 + 0.0 * n
+        return cls(np.asarray(points, dtype=float), k1 * n, damping)
+
+    @classmethod
+    def from_config(cls, cfg: dict, stiffness_ratio: float | None = None) -> "FoundationProfile":
+        """The paper's transition at ``transition.position``; no change point if uniform."""
+        n = cfg["transition.stiffness_ratio"] if stiffness_ratio is None else stiffness_ratio
+        if n == 1.0:
+            return cls.from_ratios(cfg, [], [])
+        return cls.from_ratios(cfg, [cfg["transition.position"]], [n])
 
     @property
-    def uniform(self) -> bool:
-        return self.k1 == self.k2 and self.c1 == self.c2
+    def segments(self) -> np.ndarray:
+        """``(2, segments)``: stiffness and damping per segment, the kernel's layout."""
+        return np.ascontiguousarray(np.vstack([self.stiffness, self.damping]))
 
 
-@dataclass(frozen=True)
-class TransitionLocation:
-    """Where the transition is in the mesh: ``phase`` 1/2/3 and, in phase 2, the element
-    ``element`` holding it at local coordinate ``xi0`` in [0, 1)."""
-
-    phase: int
-    element: int = -1
-    xi0: float = 0.0
+def phase(rel: float, elements: int) -> int:
+    """Multi-phase index of a change point at mesh coordinate ``rel``: 1 ahead, 2 inside,
+    3 behind the mesh."""
+    return 1 if rel >= elements else (3 if rel <= 0.0 else 2)
 
 
-def locate(r0: float, r_start: float, element_length: float, elements: int) -> TransitionLocation:
-    """Multi-phase location of the transition at moving coordinate ``r0`` (m)."""
-    rel = (r0 - r_start) / element_length
-    if rel >= elements:
-        return TransitionLocation(1)
-    if rel <= 0.0:
-        return TransitionLocation(3)
-    e = min(int(rel), elements - 1)
-    return TransitionLocation(2, e, rel - e)
+@jit
+def _add_piece(out, stiffness, damping, integrals, xi_a, xi_b):
+    """Add ``k int N^T N, c int N^T N, c int N^T N'`` over ``xi_a <= xi <= xi_b``.
+
+    ``integrals[0|1, p]`` are the coefficients of ``xi**(p+1)`` of ``int_0^xi N^T N`` and
+    ``int_0^xi N^T N'``; ``integrals[:, 7]`` the whole-element values (exact at ``xi = 1``).
+    """
+    for f in range(2):
+        lo = np.zeros((4, 4))
+        hi = integrals[f, 7].copy() if xi_b == 1.0 else np.zeros((4, 4))
+        for p in range(7):
+            if xi_a > 0.0:
+                lo += xi_a ** (p + 1) * integrals[f, p]
+            if xi_b < 1.0:
+                hi += xi_b ** (p + 1) * integrals[f, p]
+        part = hi - lo
+        if f == 0:
+            out[0] += stiffness * part
+            out[1] += damping * part
+        else:
+            out[2] += damping * part
 
 
-def element_stiffness(loc: TransitionLocation, elements: int, props: FoundationProperties
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-element ``(k, c)`` of the elements that are not split (split element: ``k1, c1``)."""
-    k = np.full(elements, props.k1)
-    c = np.full(elements, props.c1)
-    if loc.phase == 3:
-        k[:], c[:] = props.k2, props.c2
-    elif loc.phase == 2:
-        k[loc.element + 1:], c[loc.element + 1:] = props.k2, props.c2
-    return k, c
+@jit
+def element_foundation(e, rel, segments, integrals, out):
+    """``out[0..2]`` := ``int k N^T N``, ``int c N^T N``, ``int c N^T N'`` of element ``e``
+    for change points at mesh coordinates ``rel`` (ascending), piecewise where it holds some."""
+    seg = 0
+    for j in range(rel.shape[0]):
+        if rel[j] - e <= 0.0:
+            seg += 1
+    out[:] = 0.0
+    xi_a = 0.0
+    for j in range(rel.shape[0]):
+        t = rel[j] - e
+        if 0.0 < t < 1.0:
+            _add_piece(out, segments[0, seg], segments[1, seg], integrals, xi_a, t)
+            xi_a, seg = t, seg + 1
+    _add_piece(out, segments[0, seg], segments[1, seg], integrals, xi_a, 1.0)
 
 
-def split_element(nn: np.ndarray, ndn: np.ndarray, length: float, xi0: float,
-                  props: FoundationProperties) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Foundation integrals of the element holding the transition: ``(int k N^T N,
-    int c N^T N, int c N^T N')``, ``k1, c1`` on ``xi < xi0`` and ``k2, c2`` on the rest."""
-    nn_a, ndn_a = partial_integrals(length, 0.0, xi0)
-    nn_b, ndn_b = nn - nn_a, ndn - ndn_a
-    return (props.k1 * nn_a + props.k2 * nn_b,
-            props.c1 * nn_a + props.c2 * nn_b,
-            props.c1 * ndn_a + props.c2 * ndn_b)
+@jit
+def swept_elements(rel_old, rel_new, elements):
+    """Elements whose foundation changes when a change point moves from ``rel_old`` to
+    ``rel_new``: ``(first, last)``, empty if ``first > last``."""
+    return (max(0, int(math.floor(min(rel_old, rel_new)))),
+            min(elements - 1, int(math.floor(max(rel_old, rel_new)))))

@@ -1,12 +1,9 @@
 """The coupled train-track Newmark step: :class:`TrackVehicleModel`.
 
-Each step: kinematics (speed ramp), transition location, ``rhs = M p + C q``, one banded
-solve for the rail response without contact force ``u_free`` (the response per newton of
-contact force ``g`` is reused while the matrix is unchanged; with the transition inside the
-mesh at constant speed both come from :class:`~.twisted.TwistedSolver` without refactoring
-the changed matrix), the vehicle's free response,
-the exact scalar contact solve on ``delta = delta_free - compliance * F``, and the update
-``u = u_free + F g``. Sign convention: see :mod:`rail_mem_sim.model.contact`.
+Set-up (matrices, static start, run-time changes) is here; every time step runs in the
+compiled kernel (:mod:`.kernel`, design and sign conventions there): kinematics of the speed
+ramp, the foundation under the moving mesh, the band solve, the vehicle and the exact scalar
+contact solve. Sign convention: see :mod:`rail_mem_sim.model.contact`.
 """
 from __future__ import annotations
 
@@ -15,14 +12,13 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from . import banded
+from . import kernel
 from .beam import MovingElementRail
-from .contact import hertz_constant, hertz_indentation, linear_constant, solve_hertz, solve_linear
-from .foundation import FoundationProperties, TransitionLocation, locate
+from .contact import hertz_constant, hertz_indentation, linear_constant
+from .foundation import FoundationProfile
 from .irregularity import height_at
 from .jumps import EpisodeTracker
 from .newmark import NewmarkConstants
-from .twisted import TwistedSolver
 from .params import ConfigError, critical_speed, validate
 from .vehicle import SprungVehicle
 
@@ -51,17 +47,10 @@ class StepBatch:
         return len(self.time)
 
     @classmethod
-    def empty(cls, n: int) -> "StepBatch":
-        return cls(**{f.name: (np.zeros(n, dtype=bool) if f.name == "in_contact" else np.zeros(n))
-                      for f in fields(cls)})
-
-    def head(self, n: int) -> "StepBatch":
-        return StepBatch(**{f.name: getattr(self, f.name)[:n] for f in fields(self)})
-
-    @classmethod
-    def concatenate(cls, batches: list["StepBatch"]) -> "StepBatch":
-        return cls(**{f.name: np.concatenate([getattr(b, f.name) for b in batches])
-                      for f in fields(cls)})
+    def from_records(cls, out: np.ndarray) -> "StepBatch":
+        """From the kernel's ``(9, steps)`` records, rows in field order."""
+        return cls(**{f.name: (out[k] != 0.0 if f.name == "in_contact" else out[k].copy())
+                      for k, f in enumerate(fields(cls))})
 
 
 class TrackVehicleModel:
@@ -91,64 +80,49 @@ class TrackVehicleModel:
                                     cfg["contact.wheel_radius"], cfg["contact.rail_radius"])
         self.linear = cfg["contact.model"] == "linear"
         self.contact_stiffness = linear_constant(self.hertz, self.static_load)
-        self.time = self.position = self.acceleration = 0.0
-        self.speed = self.target_speed = cfg["vehicle.speed"]
         self.stiffness_ratio = cfg["transition.stiffness_ratio"]
-        self.irregularity_amplitude = cfg["irregularity.amplitude"]
+        self._par = self._parameters()
+        self._state = np.zeros(kernel.N_STATE)
+        self._state[[kernel.T_SPEED, kernel.T_TARGET]] = cfg["vehicle.speed"]
+        self._state[kernel.T_AMPLITUDE] = cfg["irregularity.amplitude"]
         self.episodes = EpisodeTracker()
         self.steps = 0
         self._configure()
         self._static_start()
 
+    def _parameters(self) -> np.ndarray:
+        cfg, nm, rail = self.config, self.newmark, self.rail
+        law = (kernel.LAW_MOVING_FORCE if self.moving_force
+               else kernel.LAW_LINEAR if self.linear else kernel.LAW_HERTZ)
+        values = {kernel.P_DT: nm.dt, kernel.P_CV: nm.c_v, kernel.P_MASS_SCALE: nm.mass_scale,
+                  kernel.P_DAMPING_SCALE: nm.damping_scale, kernel.P_REAR: rail.nodes[0],
+                  kernel.P_LENGTH: rail.element_length,
+                  kernel.P_MAX_ACCEL: cfg["vehicle.max_acceleration"],
+                  kernel.P_DISTANCE: cfg["solver.distance"],
+                  kernel.P_WAVELENGTH: cfg["irregularity.wavelength"],
+                  kernel.P_RAMP: cfg["irregularity.ramp_length"], kernel.P_HERTZ: self.hertz,
+                  kernel.P_LINEAR: self.contact_stiffness, kernel.P_STATIC_LOAD: self.static_load,
+                  kernel.P_LAW: law}
+        par = np.zeros(kernel.N_PAR)
+        par[list(values)] = list(values.values())
+        return par
+
     def _configure(self) -> None:
         """(Re)build all matrices for the current speed, acceleration and foundation."""
-        self.props = FoundationProperties.from_config(self.config, self.stiffness_ratio)
-        self.rail.configure(self.speed, self.acceleration, self.props, self._location(self.position))
-        # at constant speed the factors of the k1 and k2 matrices serve every phase
-        self._twisted = (TwistedSolver.build(self.rail)
-                         if not self.props.uniform and self.acceleration == 0.0 else None)
-        if self._twisted is not None:
-            self._rhs = self._twisted.rhs
-        else:
-            self._rhs = np.zeros(self.rail.n_dof)
-            self._factor()
-
-    def _factor(self) -> None:
-        """Factor the assembled effective matrix and the response to a unit contact force."""
-        ab = self.rail.keff_band
-        self._lu = banded.BandLU.factor(ab) or banded.PivotedBandSolver(ab)
-        unit = np.zeros(self.rail.n_dof)
-        unit[self.rail.contact_dof] = 1.0
-        self._unit_response = self._lu.solve(unit)
-
-    def _solve(self) -> tuple[np.ndarray, np.ndarray]:
-        """Solve the step's system in place in :attr:`_rhs`: ``(u_free, g)``."""
-        if self._twisted is not None:
-            loc = self.rail.location
-            split = self.rail.eff_blocks[loc.element] if loc.phase == 2 else None
-            return self._twisted.solve(loc, split)
-        return self._lu.solve_in_place(self._rhs), self._unit_response
-
-    def _location(self, position: float) -> TransitionLocation:
-        if self.props.uniform:
-            return TransitionLocation(1)
-        r = self.rail
-        return locate(self.config["transition.position"] - position, r.nodes[0],
-                      r.element_length, r.elements)
+        profile = FoundationProfile.from_config(self.config, self.stiffness_ratio)
+        self.rail.configure(profile, self.position, self.speed, self.acceleration)
 
     def _static_start(self) -> None:
-        rail = self.rail
-        load = np.zeros(rail.n_dof)
-        load[rail.contact_dof] = self.static_load
-        self.u = banded.PivotedBandSolver(rail.static_stiffness_band()).solve(load)
+        rail, veh = self.rail, self.vehicle
+        u = rail.static_deflection(self.speed, self.static_load)
+        rail.state.u[:] = u
         p, q = rail.history_buffer
-        p[:], q[:] = self.newmark.history(self.u, 0.0, 0.0)
-        deflection = self.u[rail.contact_dof]
+        p[:], q[:] = self.newmark.history(u, 0.0, 0.0)
         delta = (self.static_load / self.contact_stiffness if self.linear
                  else hertz_indentation(self.static_load, self.hertz))
-        self.vehicle.set_static(deflection + delta - self._irregularity(0.0))
-        self.contact_force, self.indentation = self.static_load, delta
-        self._scratch = np.zeros(rail.n_dof)
+        veh.set_static(u[rail.contact_dof] + delta - self._irregularity(0.0))
+        self._state[kernel.T_FORCE], self._state[kernel.T_DELTA] = self.static_load, delta
+        self._vehicle = veh.kernel_state()
 
     def _irregularity(self, x: float) -> float:
         cfg = self.config
@@ -166,7 +140,7 @@ class TrackVehicleModel:
         v_cr = self._speed_limit(self.stiffness_ratio)
         if not (math.isfinite(speed) and 0.0 < speed < v_cr):
             raise ConfigError(f"vehicle.speed={speed!r} is out of range: allowed (0, {v_cr:.6g}) m/s")
-        self.target_speed = float(speed)
+        self._state[kernel.T_TARGET] = float(speed)
 
     def set_stiffness_ratio(self, ratio: float) -> None:
         """Change k2/k1 beyond the transition now (rebuilds the matrices)."""
@@ -178,9 +152,29 @@ class TrackVehicleModel:
     def set_irregularity_amplitude(self, amplitude: float) -> None:
         """Change the irregularity amplitude a (m) from the next step on."""
         cfg = dict(self.config, **{"irregularity.amplitude": amplitude})
-        self.irregularity_amplitude = validate(cfg)["irregularity.amplitude"]
+        self._state[kernel.T_AMPLITUDE] = validate(cfg)["irregularity.amplitude"]
 
     # -- read-out -------------------------------------------------------------------------
+    time = property(lambda self: float(self._state[kernel.T_TIME]), doc="Time (s).")
+    position = property(lambda self: float(self._state[kernel.T_POSITION]),
+                        doc="Contact position s (m from the start of travel).")
+    speed = property(lambda self: float(self._state[kernel.T_SPEED]), doc="Speed (m/s).")
+    acceleration = property(lambda self: float(self._state[kernel.T_ACCEL]),
+                            doc="Acceleration over the last step (m/s^2).")
+    target_speed = property(lambda self: float(self._state[kernel.T_TARGET]),
+                            doc="Speed the ramp heads for (m/s).")
+    irregularity_amplitude = property(lambda self: float(self._state[kernel.T_AMPLITUDE]),
+                                      doc="Irregularity amplitude a (m).")
+    contact_force = property(lambda self: float(self._state[kernel.T_FORCE]),
+                             doc="Contact force of the last step (N, >= 0 for Hertz).")
+    indentation = property(lambda self: float(self._state[kernel.T_DELTA]),
+                           doc="Indentation of the last step (m, compression +).")
+
+    @property
+    def u(self) -> np.ndarray:
+        """Rail displacement DOFs (m, down +; rotations times the element length)."""
+        return self.rail.state.u
+
     @property
     def finished(self) -> bool:
         """True once the contact point has travelled ``solver.distance``."""
@@ -189,7 +183,7 @@ class TrackVehicleModel:
     @property
     def transition_phase(self) -> int:
         """1: transition ahead of the mesh (or none), 2: inside it, 3: behind it."""
-        return self.rail.location.phase
+        return self.rail.phase()
 
     @property
     def in_contact(self) -> bool:
@@ -215,65 +209,15 @@ class TrackVehicleModel:
         return self.vehicle.state()
 
     # -- stepping -------------------------------------------------------------------------
-    def _kinematics(self, dt: float, a_max: float) -> tuple[float, float]:
-        """Acceleration over the coming step and the new speed (exact ramp end)."""
-        dv = self.target_speed - self.speed
-        if dv == 0.0:
-            return 0.0, self.speed
-        step = max(-a_max * dt, min(a_max * dt, dv))
-        return step / dt, self.speed + step
-
     def advance(self, n_steps: int) -> StepBatch:
         """Advance up to ``n_steps`` time steps (fewer if ``solver.distance`` is reached)."""
-        cfg = self.config
-        dt, a_max, distance = self.newmark.dt, cfg["vehicle.max_acceleration"], cfg["solver.distance"]
-        out = StepBatch.empty(n_steps)
-        rail, veh = self.rail, self.vehicle
-        c, h_w = rail.contact_dof, veh.response[2]
-        p, q = rail.history_buffer
-        scratch = self._scratch
-        lam, xc = cfg["irregularity.wavelength"], cfg["irregularity.ramp_length"]
-        done = 0
-        while done < n_steps and self.position < distance - 1e-9:
-            accel, speed = self._kinematics(dt, a_max)
-            position = self.position + self.speed * dt + 0.5 * accel * dt * dt
-            if accel != self.acceleration or speed != self.speed:
-                self.speed, self.acceleration = speed, accel
-                self._configure()
-            if not self.props.uniform:
-                loc = self._location(position)
-                if loc != rail.location:
-                    rail.move_transition(loc, update_band=self._twisted is None)
-                    if self._twisted is None:
-                        self._factor()
-            rail.history_force(self._rhs)
-            u_free, g = self._solve()
-            irr = height_at(position, self.irregularity_amplitude, lam, xc)
-            if self.moving_force:
-                force, delta = self.static_load, math.nan
-            else:
-                z, wheel_free = veh.predict()
-                delta_free = wheel_free - u_free[c] + irr
-                compliance = g[c] - h_w
-                if self.linear:
-                    force, delta = solve_linear(delta_free, compliance, self.contact_stiffness)
-                else:
-                    force, delta = solve_hertz(delta_free, compliance, self.hertz)
-                veh.commit(z, force)
-                wheel = wheel_free + force * h_w
-            np.multiply(g, force, out=scratch)
-            u_free += scratch
-            self.u = u_free     # the next step's right-hand side overwrites it in place
-            self.newmark.update_history(self.u, p, q)
-            self.position, self.time = position, self.time + dt
-            self.contact_force, self.indentation = force, delta
-            out.time[done], out.position[done], out.speed[done] = self.time, position, self.speed
-            out.contact_force[done], out.indentation[done], out.irregularity[done] = force, delta, irr
-            out.in_contact[done] = delta > 0.0 if not self.moving_force else True
-            out.rail_deflection_contact[done] = self.u[c]
-            out.wheelset_displacement[done] = math.nan if self.moving_force else wheel
-            done += 1
+        out = np.empty((kernel.OUT_ROWS, n_steps))
+        done, bad = kernel.advance(self.rail.state, self._vehicle, self._par, self._state,
+                                   out, n_steps)
         self.steps += done
-        batch = out.head(done)
+        batch = StepBatch.from_records(out[:, :done])
         self.episodes.update(batch.position, batch.in_contact, batch.time)
+        if bad >= 0:
+            raise np.linalg.LinAlgError(f"zero pivot in column {bad} of the effective matrix "
+                                        f"at t = {self.time:.6g} s")
         return batch

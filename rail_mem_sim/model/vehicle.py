@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .kernel import VehicleState
 from .newmark import NewmarkConstants
 
 CAR, BOGIE, WHEELSET = 0, 1, 2
@@ -25,7 +26,8 @@ class SprungVehicle:
 
     Within a step the new displacements are affine in the contact force,
     ``y = y_free + F * response``, and so is the new scaled history ``[P; Q]``: one 7x6
-    product per step gives the wheelset's free displacement and the next history.
+    product per step gives the wheelset's free displacement and the next history (done by
+    the compiled step, :func:`~.kernel.advance`).
     """
 
     def __init__(self, cfg: dict, newmark: NewmarkConstants):
@@ -63,17 +65,12 @@ class SprungVehicle:
         self.history = np.concatenate([big_p, big_q])
         self._previous = np.concatenate([big_p, y - big_q])   # so that displacement == y
 
-    def predict(self) -> tuple[np.ndarray, float]:
-        """Start a step: returns the provisional product and the free wheelset displacement."""
-        z = self._map @ self.history
-        return z, z[6] + self._wheelset_free_constant
-
-    def commit(self, z: np.ndarray, force: float) -> None:
-        """Finish the step with contact force ``force`` (N): advance the history."""
-        nxt = z[:6]
-        nxt += self._constant
-        nxt += force * self._per_newton
-        self._previous, self.history = self.history, nxt
+    def kernel_state(self) -> VehicleState:
+        """The step map and history for the compiled step, sharing this vehicle's arrays
+        (the kernel advances the history in place; call again after :meth:`set_static`)."""
+        return VehicleState(self._map, self._constant, self._per_newton, self.history,
+                            self._previous, np.array([self._wheelset_free_constant,
+                                                      self.response[WHEELSET]]))
 
     @property
     def displacement(self) -> np.ndarray:

@@ -1,0 +1,237 @@
+"""The compiled Newmark step of the train-track model: one design for every case.
+
+Design
+------
+The effective matrix ``A = K + c_v C + c_a M`` of the moving frame (see :mod:`.beam`) is a
+linear combination of band parts that do not depend on speed ``v`` or acceleration ``a``::
+
+    A = S0 + v S1 + v^2 S2 + a S3        C = D0 + v D1        (M: band MASS)
+
+``S2 = -m int N'^T N'``, ``S3 = -m int N^T N'``, ``D1 = -2 m int N^T N'`` and ``M`` are
+assembled once; ``S0 = EI int N''^T N'' + c_a M + K_f + c_v C_f``, ``S1 = -2 m c_v int N^T N'
+- C'_f`` and ``D0 = C_f`` carry the foundation (``K_f = int k N^T N``, ``C_f = int c N^T N``,
+``C'_f = int c N^T N'``, element by element, piecewise where an element holds change points,
+:mod:`.foundation`). Each step:
+
+1. moves the change points; only the elements they swept are re-integrated and only the band
+   rows those elements touch are re-assembled and re-combined;
+2. at a new ``(v, a)`` (a speed ramp, or its end) every row is re-combined (four terms per
+   entry, no reassembly);
+3. re-factors ``A`` without pivoting from the first changed row on (:mod:`.banded`: the
+   leading factors are unchanged, so this is bit for bit a full factorisation; at constant
+   speed on a uniform track nothing changes and nothing is re-factored) and, only then, the
+   unit responses ``g_w = A^-1 e_{c_w}`` of the contact DOFs and their compliance matrix;
+4. solves ``A u_free = 16/dt^2 M P + 4/dt C Q`` (:mod:`.newmark`), the vehicle's free
+   response, the exact scalar contact law (Hertz or linear, :mod:`.contact`) on ``delta =
+   delta_free - (g[c] - h_w) F``, and ``u = u_free + F g``.
+
+Why: a plain banded LU of 1202 unknowns with half-bandwidth 3 costs ~10 microseconds
+compiled, cheaper than the bookkeeping of fixed factors joined around the moving element, and
+exact for any number of change points and any speed history; restarting it at the first
+changed row halves the average cost while a change point crosses the mesh.
+
+Sign conventions: displacements down +, contact force ``F >= 0`` pushes the rail down and the
+wheel up, indentation ``delta > 0`` is compression, irregularity up +. Units SI.
+The linear algebra takes any number of contact DOFs; the coupled vehicle here has one wheel
+(or, for ``LAW_MOVING_FORCE``, one constant force ``W`` at every contact DOF).
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ._jit import jit
+from .banded import HALF, WIDTH, assemble_rows, factor_from, matvec_add, solve_in_place, \
+    superpose, unit_responses
+from .contact import solve_hertz, solve_linear
+from .foundation import element_foundation, swept_elements
+from .irregularity import height_at
+
+#: Rows of :attr:`RailState.bands`: the parts, then the current effective and damping bands.
+S0, S1, S2, S3, D0, D1, MASS, EFF, DAMP = range(9)
+#: Constants in :attr:`RailState.par` / step parameters in the ``par`` vector of :func:`advance`.
+(P_DT, P_CV, P_MASS_SCALE, P_DAMPING_SCALE, P_REAR, P_LENGTH, P_MAX_ACCEL, P_DISTANCE,
+ P_WAVELENGTH, P_RAMP, P_HERTZ, P_LINEAR, P_STATIC_LOAD, P_LAW, N_PAR) = range(15)
+#: Entries of the mutable ``state`` vector of :func:`advance`.
+(T_TIME, T_POSITION, T_SPEED, T_ACCEL, T_TARGET, T_FORCE, T_DELTA, T_AMPLITUDE, N_STATE) = range(9)
+LAW_MOVING_FORCE, LAW_HERTZ, LAW_LINEAR = 0, 1, 2
+#: Rows of the ``out`` records: the fields of :class:`~.solver.StepBatch` in order.
+OUT_ROWS = 9
+
+_hertz = jit(solve_hertz)
+_linear = jit(solve_linear)
+_height = jit(height_at)
+
+
+class RailState(NamedTuple):
+    """Arrays of the rail the kernel updates in place (``n`` DOFs, ``E`` elements)."""
+
+    bands: np.ndarray          # (9, n, WIDTH) band parts and current matrices (rows S0 ..)
+    parts: np.ndarray          # (3, E, 4, 4) element blocks of S0, S1, D0
+    found: np.ndarray          # (3, E, 4, 4) int k N^T N, int c N^T N, int c N^T N' per element
+    beam: np.ndarray           # (2, 4, 4) foundation-free element blocks of S0, S1
+    integrals: np.ndarray      # (2, 8, 4, 4) partial-integral polynomials, whole element last
+    free: np.ndarray           # (n,) 0 at clamped DOFs, 1 elsewhere
+    segments: np.ndarray       # (2, segments) stiffness, damping per segment
+    points: np.ndarray         # (change points,) x of each change point (m)
+    rel: np.ndarray            # (change points,) their current mesh coordinates
+    lu: np.ndarray             # (n, WIDTH) factors of the effective band
+    inv: np.ndarray            # (n,) inverse pivots
+    contact_dofs: np.ndarray   # (wheels,) int
+    responses: np.ndarray      # (wheels, n) unit responses g_w
+    compliance: np.ndarray     # (wheels, wheels) rail compliance at the contact DOFs (m/N)
+    pq: np.ndarray             # (2 n,) scaled Newmark history [P, Q]
+    u: np.ndarray              # (n,) rail displacement (m, down +)
+
+
+class VehicleState(NamedTuple):
+    """The sprung vehicle's step map (see :class:`~.vehicle.SprungVehicle`), updated in place."""
+
+    step_map: np.ndarray       # (7, 6) history -> next history (rows 0-5), free wheelset (row 6)
+    constant: np.ndarray       # (6,) gravity part of the next history
+    per_newton: np.ndarray     # (6,) contact-force part of the next history
+    history: np.ndarray        # (6,) scaled history [P; Q]
+    previous: np.ndarray       # (6,) the history before
+    wheel: np.ndarray          # (2,) free wheelset constant (m), wheelset compliance h_w (m/N)
+
+
+@jit
+def combine(bands, speed, accel, first, last):
+    """Rows ``first..last`` of the effective and damping bands at ``(v, a)``."""
+    for i in range(first, last + 1):
+        for q in range(WIDTH):
+            bands[EFF, i, q] = (bands[S0, i, q] + speed * bands[S1, i, q]
+                                + speed * speed * bands[S2, i, q] + accel * bands[S3, i, q])
+            bands[DAMP, i, q] = bands[D0, i, q] + speed * bands[D1, i, q]
+
+
+@jit
+def refresh_elements(rail, c_v, first, last):
+    """Re-integrate the foundation of elements ``first..last`` and re-assemble the part rows
+    they touch; returns those rows ``(first_row, last_row)``."""
+    for e in range(first, last + 1):
+        element_foundation(e, rail.rel, rail.segments, rail.integrals, rail.found[:, e])
+        rail.parts[0, e] = rail.beam[0] + rail.found[0, e] + c_v * rail.found[1, e]
+        rail.parts[1, e] = rail.beam[1] - rail.found[2, e]
+        rail.parts[2, e] = rail.found[1, e]
+    lo, hi = 2 * first, min(2 * last + 3, rail.u.shape[0] - 1)
+    assemble_rows(rail.bands[S0], rail.parts[0], rail.free, lo, hi)
+    assemble_rows(rail.bands[S1], rail.parts[1], rail.free, lo, hi)
+    assemble_rows(rail.bands[D0], rail.parts[2], rail.free, lo, hi)
+    for i in range(lo, hi + 1):
+        if rail.free[i] == 0.0:
+            rail.bands[S0, i, HALF] = 1.0          # clamped DOF: identity row
+    return lo, hi
+
+
+@jit
+def move_foundation(rail, par, position, speed, accel):
+    """Move the change points to travel ``position`` (m); update what they swept. Returns
+    the first band row that changed (``n`` if none)."""
+    old = rail.rel.copy()
+    elements = rail.parts.shape[1]
+    for j in range(old.shape[0]):
+        rail.rel[j] = (rail.points[j] - position - par[P_REAR]) / par[P_LENGTH]
+    first = rail.u.shape[0]
+    for j in range(old.shape[0]):
+        lo, hi = swept_elements(old[j], rail.rel[j], elements)
+        if lo <= hi:
+            row_lo, row_hi = refresh_elements(rail, par[P_CV], lo, hi)
+            combine(rail.bands, speed, accel, row_lo, row_hi)
+            first = min(first, row_lo)
+    return first
+
+
+@jit
+def rail_step(rail, par, position, speed, accel, kinematics_changed):
+    """The rail part of a step: matrices at the new state, factors and unit responses where
+    they changed, and the free response ``u_free`` in ``rail.u``. Returns the column of a
+    zero pivot, or -1."""
+    n = rail.u.shape[0]
+    first = move_foundation(rail, par, position, speed, accel)
+    if kinematics_changed:
+        combine(rail.bands, speed, accel, 0, n - 1)
+        first = 0
+    if first < n:
+        bad = factor_from(rail.bands[EFF], rail.lu, rail.inv, first)
+        if bad >= 0:
+            return bad
+        unit_responses(rail.lu, rail.inv, rail.contact_dofs, rail.responses, rail.compliance)
+    rail.u[:] = 0.0
+    matvec_add(rail.bands[MASS], rail.pq[:n], par[P_MASS_SCALE], rail.u)
+    matvec_add(rail.bands[DAMP], rail.pq[n:], par[P_DAMPING_SCALE], rail.u)
+    solve_in_place(rail.lu, rail.inv, rail.u, 0)
+    return -1
+
+
+@jit
+def _ramp(par, state):
+    """Acceleration over the coming step and the new speed (the last step takes the rest)."""
+    dt, speed = par[P_DT], state[T_SPEED]
+    dv = state[T_TARGET] - speed
+    if dv == 0.0:
+        return 0.0, speed
+    step = max(-par[P_MAX_ACCEL] * dt, min(par[P_MAX_ACCEL] * dt, dv))
+    return step / dt, speed + step
+
+
+@jit
+def _wheel_contact(rail, vehicle, par, irregularity):
+    """Vehicle free response and the exact contact solve: ``(force, delta, wheelset)``."""
+    z = vehicle.step_map @ vehicle.history
+    wheel_free = z[6] + vehicle.wheel[0]
+    c, h_w = rail.contact_dofs[0], vehicle.wheel[1]
+    delta_free = wheel_free - rail.u[c] + irregularity
+    compliance = rail.compliance[0, 0] - h_w
+    if par[P_LAW] == LAW_LINEAR:
+        force, delta = _linear(delta_free, compliance, par[P_LINEAR])
+    else:
+        force, delta = _hertz(delta_free, compliance, par[P_HERTZ])
+    vehicle.previous[:] = vehicle.history
+    vehicle.history[:] = z[:6] + vehicle.constant + force * vehicle.per_newton
+    return force, delta, wheel_free + force * h_w
+
+
+@jit
+def _update_history(u, pq):
+    """Scaled Newmark history ``Q' = u - Q``, ``P' = Q' - P`` (see :mod:`.newmark`)."""
+    n = u.shape[0]
+    for i in range(n):
+        pq[n + i] = u[i] - pq[n + i]
+        pq[i] = pq[n + i] - pq[i]
+
+
+@jit
+def advance(rail, vehicle, par, state, out, n_steps):
+    """Up to ``n_steps`` steps, stopping at ``par[P_DISTANCE]``; step ``k`` recorded in
+    ``out[:, k]``. Returns ``(steps done, column of a zero pivot or -1)``."""
+    dt = par[P_DT]
+    forces = np.full(rail.contact_dofs.shape[0], par[P_STATIC_LOAD])
+    for k in range(n_steps):
+        if state[T_POSITION] >= par[P_DISTANCE] - 1e-9:
+            return k, -1
+        accel, speed = _ramp(par, state)
+        position = state[T_POSITION] + state[T_SPEED] * dt + 0.5 * accel * dt * dt
+        changed = accel != state[T_ACCEL] or speed != state[T_SPEED]
+        state[T_SPEED], state[T_ACCEL] = speed, accel
+        bad = rail_step(rail, par, position, speed, accel, changed)
+        if bad >= 0:
+            return k, bad
+        irregularity = _height(position, state[T_AMPLITUDE], par[P_WAVELENGTH], par[P_RAMP])
+        if par[P_LAW] == LAW_MOVING_FORCE:
+            force, delta, wheel = par[P_STATIC_LOAD], math.nan, math.nan
+        else:
+            force, delta, wheel = _wheel_contact(rail, vehicle, par, irregularity)
+        forces[0] = force
+        superpose(rail.u, rail.responses, forces)
+        _update_history(rail.u, rail.pq)
+        state[T_POSITION], state[T_TIME] = position, state[T_TIME] + dt
+        state[T_FORCE], state[T_DELTA] = force, delta
+        in_contact = par[P_LAW] == LAW_MOVING_FORCE or delta > 0.0
+        record = (state[T_TIME], position, speed, force, delta, irregularity,
+                  1.0 if in_contact else 0.0, rail.u[rail.contact_dofs[0]], wheel)
+        for row in range(OUT_ROWS):
+            out[row, k] = record[row]
+    return n_steps, -1
