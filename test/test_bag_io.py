@@ -1,4 +1,4 @@
-"""bagio and the analysis command without ROS: round trip, splits, recovery, bad bags.
+"""The bag package and the analysis command without ROS: round trip, splits, recovery, bad bags.
 
 Bags are written here with rosbags-serialised messages of the real types, so these tests need
 neither rclpy nor DDS.
@@ -8,14 +8,16 @@ import pytest
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 
-from rail_mem_sim import analysis, bagio
+from rail_mem_sim import bag as bags
+from rail_mem_sim.cli import analyze as analysis
+from rail_mem_sim.study.recorded import analyze_bag
 
 CS = 'rail_mem_sim_msgs/msg/ContactState'
 RI = 'rail_mem_sim_msgs/msg/RunInfo'
 
 
 def contact(tick, run_id=0, steps=10):
-    ts = bagio.typestore()
+    ts = bags.typestore()
     t = ts.types
     first = tick * steps
     idx = np.arange(first, first + steps, dtype=float)
@@ -30,7 +32,7 @@ def contact(tick, run_id=0, steps=10):
 
 
 def run_info(run_id, distance):
-    ts = bagio.typestore()
+    ts = bags.typestore()
     names = ['solver.distance', 'transition.stiffness_ratio', 'irregularity.amplitude']
     msg = ts.types[RI](header=ts.types['std_msgs/msg/Header'](
         stamp=ts.types['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=''),
@@ -42,8 +44,8 @@ def run_info(run_id, distance):
 
 
 def write_bag(path, ticks, **kw):
-    writer = bagio.BagWriter(path, **kw)
-    writer.add_topic('/contact/state', CS, [bagio.make_qos(depth=200)])
+    writer = bags.BagWriter(path, **kw)
+    writer.add_topic('/contact/state', CS, [bags.make_qos(depth=200)])
     for tick in range(ticks):
         writer.write('/contact/state', 10**9 + tick * 10**7, contact(tick))
     return writer
@@ -68,16 +70,16 @@ def test_round_trip_with_splits_reads_the_same_in_both_readers(tmp_path):
 
 
 def test_schema_is_the_msg_file_text():
-    text, digest = bagio.message_definition(CS)
-    assert text.startswith(bagio.custom_definitions()[CS].rstrip('\n'))
+    text, digest = bags.message_definition(CS)
+    assert text.startswith(bags.custom_definitions()[CS].rstrip('\n'))
     assert '# Wheel-rail contact' in text and 'MSG: std_msgs/Header' in text
     assert digest.startswith('RIHS01_')
 
 
 def test_existing_path_is_refused(tmp_path):
     (tmp_path / 'bag').mkdir()
-    with pytest.raises(bagio.BagExistsError, match='exists already'):
-        bagio.BagWriter(tmp_path / 'bag')
+    with pytest.raises(bags.BagExistsError, match='exists already'):
+        bags.BagWriter(tmp_path / 'bag')
 
 
 def test_unfinished_bag_is_read_and_recovered_up_to_the_last_flush(tmp_path):
@@ -85,19 +87,19 @@ def test_unfinished_bag_is_read_and_recovered_up_to_the_last_flush(tmp_path):
     writer.flush()
     for tick in range(120, 130):          # written but never flushed: lost with the process
         writer.write('/contact/state', 10**9 + tick * 10**7, contact(tick))
-    reader = bagio.BagReader(tmp_path / 'bag')
+    reader = bags.BagReader(tmp_path / 'bag')
     assert not reader.complete and reader.message_count == 120
     assert any('120 messages' in w for w in reader.warnings)
-    report = bagio.recover(tmp_path / 'bag')
+    report = bags.recover(tmp_path / 'bag')
     assert report.recovered_messages == 120 and report.total_messages == 120
     assert 'recovered 120 messages' in report.text()
     with AnyReader([tmp_path / 'bag']) as r:
         assert [c.msgcount for c in r.connections] == [120]
-    assert 'nothing to recover' in bagio.recover(tmp_path / 'bag').text()
+    assert 'nothing to recover' in bags.recover(tmp_path / 'bag').text()
 
 
 def test_analysis_reports_gap_naming_run_and_step(tmp_path, capsys):
-    writer = bagio.BagWriter(tmp_path / 'bag')
+    writer = bags.BagWriter(tmp_path / 'bag')
     writer.add_topic('/sim/run_info', RI)
     writer.add_topic('/contact/state', CS)
     writer.write('/sim/run_info', 1, run_info(0, 1.0))
@@ -110,7 +112,7 @@ def test_analysis_reports_gap_naming_run_and_step(tmp_path, capsys):
 
 
 def test_analysis_counts_only_complete_runs(tmp_path):
-    writer = bagio.BagWriter(tmp_path / 'bag')
+    writer = bags.BagWriter(tmp_path / 'bag')
     writer.add_topic('/sim/run_info', RI)
     writer.add_topic('/contact/state', CS)
     writer.write('/sim/run_info', 1, run_info(0, 0.4))
@@ -119,7 +121,7 @@ def test_analysis_counts_only_complete_runs(tmp_path):
     writer.write('/sim/run_info', 50, run_info(1, 90.0))
     writer.write('/contact/state', 60, contact(0, run_id=1))  # stops early: partial
     writer.close()
-    runs = analysis.analyze_bag(tmp_path / 'bag')
+    runs = analyze_bag(tmp_path / 'bag')
     assert [r.complete for r in runs] == [True, False]
     assert 'before solver.distance' in runs[1].problem
     # The analysis hands the joined arrays to the study's summarize: same call, same result.
@@ -144,10 +146,10 @@ def test_analysis_rejects_missing_empty_and_non_bags(tmp_path, capsys, make, tex
 
 
 def test_analysis_rejects_a_foreign_bag(tmp_path, capsys):
-    writer = bagio.BagWriter(tmp_path / 'bag')
+    writer = bags.BagWriter(tmp_path / 'bag')
     writer.add_topic('/chatter', 'std_msgs/msg/String')
-    writer.write('/chatter', 1, bagio.typestore().serialize_cdr(
-        bagio.typestore().types['std_msgs/msg/String'](data='hi'), 'std_msgs/msg/String'))
+    writer.write('/chatter', 1, bags.typestore().serialize_cdr(
+        bags.typestore().types['std_msgs/msg/String'](data='hi'), 'std_msgs/msg/String'))
     writer.close()
     assert analysis.main([str(tmp_path / 'bag')]) == analysis.EXIT_BAD_BAG
     assert 'no rail_mem_sim recording' in capsys.readouterr().err
@@ -157,7 +159,7 @@ def test_truncated_mcap_is_read_up_to_the_damage_with_a_warning(tmp_path):
     write_bag(tmp_path / 'bag', 50).close()
     mcap = tmp_path / 'bag' / 'bag_0.mcap'
     mcap.write_bytes(mcap.read_bytes()[:-100])
-    reader = bagio.BagReader(tmp_path / 'bag')
+    reader = bags.BagReader(tmp_path / 'bag')
     assert not reader.complete and reader.message_count == 50
     assert any('bag_0.mcap is unfinished' in w for w in reader.warnings)
     assert any('recover' in w for w in reader.warnings)

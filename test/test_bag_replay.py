@@ -9,17 +9,17 @@ rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source
 
 from rosgraph_msgs.msg import Clock  # noqa: E402
 
-from rail_mem_sim import bagio  # noqa: E402
+from rail_mem_sim import bag as bags  # noqa: E402
 from rail_mem_sim_msgs.msg import ContactState  # noqa: E402
 
 from test_bag_io import CS, contact  # noqa: E402
 
 
 def test_replay_keeps_order_timing_and_clock(tmp_path):
-    writer = bagio.BagWriter(tmp_path / 'bag')
-    writer.add_topic('/contact/state', CS, [bagio.make_qos()])
-    writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock', [bagio.make_qos()])
-    store = bagio.typestore()
+    writer = bags.BagWriter(tmp_path / 'bag')
+    writer.add_topic('/contact/state', CS, [bags.make_qos()])
+    writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock', [bags.make_qos()])
+    store = bags.typestore()
     for tick in range(40):    # 40 ticks, 25 ms apart: about 1 s of recording
         stamp = 10**9 + tick * 25_000_000
         writer.write('/contact/state', stamp, contact(tick))
@@ -34,7 +34,7 @@ def test_replay_keeps_order_timing_and_clock(tmp_path):
         node.create_subscription(ContactState, '/contact/state',
                                  lambda m: got.append((time.monotonic(), m.first_step)), 100)
         node.create_subscription(Clock, '/clock', lambda m: clocks.append(m.clock.sec), 100)
-        replay = subprocess.Popen([sys.executable, '-m', 'rail_mem_sim.replay', str(tmp_path / 'bag'),
+        replay = subprocess.Popen([sys.executable, '-m', 'rail_mem_sim.nodes.replay_node', str(tmp_path / 'bag'),
                                    '--wait-subscribers', '20', '--delay', '0.3'])
         deadline = time.monotonic() + 20
         while replay.poll() is None and time.monotonic() < deadline:
@@ -52,6 +52,6 @@ def test_replay_keeps_order_timing_and_clock(tmp_path):
 
 
 def test_replay_of_a_missing_bag_is_a_clear_error(tmp_path):
-    out = subprocess.run([sys.executable, '-m', 'rail_mem_sim.replay', str(tmp_path / 'nope')],
+    out = subprocess.run([sys.executable, '-m', 'rail_mem_sim.nodes.replay_node', str(tmp_path / 'nope')],
                          capture_output=True, text=True, timeout=30)
     assert out.returncode == 2 and 'no such bag' in out.stderr

@@ -9,7 +9,7 @@ rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source
 
 from ros_harness import Probe, executable, start_node, stop  # noqa: E402
 
-from rail_mem_sim.schedules import load_schedule  # noqa: E402
+from rail_mem_sim.cases.schedules import load_schedule  # noqa: E402
 
 
 @pytest.fixture

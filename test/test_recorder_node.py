@@ -21,7 +21,8 @@ pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)
 from mcap_ros2.reader import read_ros2_messages  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from rail_mem_sim import analysis  # noqa: E402
+from rail_mem_sim.cli import analyze as analysis  # noqa: E402
+from rail_mem_sim.study.recorded import analyze_bag  # noqa: E402
 from rail_mem_sim.nodes import MATCHED_ALL  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -197,7 +198,7 @@ def test_existing_bag_path_is_refused(tmp_path):
 @pytest.mark.filterwarnings('ignore::DeprecationWarning')
 def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path):
     pytest.importorskip('rail_mem_sim.nodes.sim_node')
-    from rail_mem_sim import study
+    from rail_mem_sim.study.runner import simulate
     from rail_mem_sim.model.params import load_config
     overrides = {'solver.distance': 55.0, 'transition.stiffness_ratio': 4.0,
                  'irregularity.amplitude': 5e-4}
@@ -215,12 +216,12 @@ def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path):
         stop(sim, signal.SIGINT)
     code, out, err = stop(recorder)
     assert code == 0, err
-    runs = analysis.analyze_bag(bag)
+    runs = analyze_bag(bag)
     assert [r.complete for r in runs] == [True]
-    direct = study.simulate(load_config(None, overrides), ('position', 'contact_force'))
-    assert runs[0].summary['jump_class'] == direct['summary']['jump_class']
-    assert runs[0].summary['daf'] == direct['summary']['daf']
-    assert list(runs[0].arrays['contact_force']) == list(direct['arrays']['contact_force'])
+    direct, _ = simulate(load_config(None, overrides), ('position', 'contact_force'))
+    assert runs[0].summary['jump_class'] == direct.summary['jump_class']
+    assert runs[0].summary['daf'] == direct.summary['daf']
+    assert list(runs[0].arrays['contact_force']) == list(direct.arrays['contact_force'])
     first, _ = counts_anyreader(bag)
     second, _ = counts_mcap(bag)
     assert first == second and first['/contact/state'] >= 1

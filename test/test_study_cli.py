@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-from rail_mem_sim import study
+from rail_mem_sim.cli import study
+from rail_mem_sim.study.runner import TIMESERIES_COLUMNS
 from rail_mem_sim.model.params import SCHEMA
 
 G = SCHEMA["gravity"].default
@@ -57,7 +58,7 @@ def test_timeseries_and_profile(capsys, tmp_path):
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == result["steps"]
-    assert list(rows[0]) == [h for h, _ in study.TIMESERIES_COLUMNS]
+    assert list(rows[0]) == [h for h, _ in TIMESERIES_COLUMNS]
     dt = SCHEMA["solver.dt"].default
     assert float(rows[1]["time_s"]) - float(rows[0]["time_s"]) == pytest.approx(dt)
     assert max(float(r["contact_force_N"]) for r in rows) == pytest.approx(
@@ -95,7 +96,7 @@ def test_broken_yaml_is_one_line(capsys, tmp_path):
 
 def test_module_entry_point_reports_without_traceback(tmp_path):
     missing = tmp_path / "missing.yaml"
-    proc = subprocess.run([sys.executable, "-m", "rail_mem_sim.study", "run", "--config",
+    proc = subprocess.run([sys.executable, "-m", "rail_mem_sim.cli.study", "run", "--config",
                            str(missing)], capture_output=True, text=True, timeout=60)
     assert proc.returncode != 0
     assert "Traceback" not in proc.stderr and str(missing) in proc.stderr

@@ -1,5 +1,5 @@
 """`figures` writes the five PNGs of the paper's Figs 3-7."""
-from rail_mem_sim import study
+from rail_mem_sim.cli import study
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

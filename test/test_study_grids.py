@@ -3,7 +3,9 @@ import json
 
 import pytest
 
-from rail_mem_sim import study, tables
+from rail_mem_sim.cases import grids
+from rail_mem_sim.cli import study
+from rail_mem_sim.report import tables
 from rail_mem_sim.model import paper
 from rail_mem_sim.model.params import load_grid
 
@@ -19,7 +21,7 @@ def _table_json(capsys, tmp_path, *argv):
 @pytest.mark.parametrize("table", ["table3", "table5"])
 def test_every_grid_cell_is_a_published_cell(table):
     # The grid files must span exactly the paper's table, whose classes paper.py holds.
-    spec = load_grid(study.config_dir() / f"{table}.yaml")
+    spec = load_grid(grids.config_dir() / f"{table}.yaml")
     rows, cols = GRID_SHAPE[table]
     cells = [config for _, config in spec.cases()]
     assert len(cells) == rows * cols == len(paper.TABLES[table])
@@ -30,7 +32,7 @@ def test_every_grid_cell_is_a_published_cell(table):
 
 def test_table3_layout_runs_one_second_at_every_speed():
     # docs/THEORY.md §7: Table 3 runs 1 s of travel, so the distance is the speed times 1 s.
-    cases, configs = study.grid_configs("table3")
+    cases, configs = grids.grid_configs("table3")
     for case, config in zip(cases, configs):
         assert config["solver.distance"] == pytest.approx(case["speed_m_s"] * 1.0)
         assert config["transition.stiffness_ratio"] == 1.0
@@ -40,8 +42,8 @@ def test_base_change_keeps_the_grid_layout(tmp_path):
     # A full parameter file must not undo the grid's layout; --set still changes the base.
     full = tmp_path / "full.yaml"
     full.write_text("analysis:\n  window_reference: transition\nvehicle:\n  wheelset_mass: 700\n")
-    change = study.BaseChange(str(full), ("irregularity.ramp_length=1.5",))
-    _, configs = study.grid_configs("table3", change)
+    change = grids.BaseChange(str(full), ("irregularity.ramp_length=1.5",))
+    _, configs = grids.grid_configs("table3", change)
     assert {c["analysis.window_reference"] for c in configs} == {"start"}
     assert {c["vehicle.wheelset_mass"] for c in configs} == {700.0}
     assert {c["irregularity.ramp_length"] for c in configs} == {1.5}

@@ -1,7 +1,7 @@
 """The paper's published classes (paper.py) and the table layout built on them (tables.py)."""
 import json
 
-from rail_mem_sim import tables
+from rail_mem_sim.report import tables
 from rail_mem_sim.model import paper
 
 

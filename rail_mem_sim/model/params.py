@@ -27,8 +27,9 @@ class Parameter:
     """One model setting.
 
     ``minimum``/``maximum`` bound numeric values; ``min_inclusive``/``max_inclusive`` state
-    whether the bound itself is allowed. ``runtime_mutable`` settings may change while a
-    simulation runs (through the model's ``set_*`` methods); all others need a reset.
+    whether the bound itself is allowed. A setting with a ``runtime_setter`` (the name of the
+    :class:`~rail_mem_sim.model.solver.TrackVehicleModel` method that applies it) may change
+    while a simulation runs; all others need a reset.
     """
 
     name: str
@@ -41,7 +42,12 @@ class Parameter:
     min_inclusive: bool = True
     max_inclusive: bool = True
     choices: tuple[str, ...] = ()
-    runtime_mutable: bool = False
+    runtime_setter: str = ""
+
+    @property
+    def runtime_mutable(self) -> bool:
+        """True when the setting may change while a simulation runs."""
+        return bool(self.runtime_setter)
 
     def range_text(self) -> str:
         """Allowed range as a person reads it, e.g. ``(0, 500] m/s``."""
@@ -67,7 +73,7 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
        choices=("sprung_mass", "moving_force")),
     _p("vehicle.speed", "float", 90.0, "m/s",
        "Initial (and target) speed; must stay below the critical speed of the track",
-       runtime_mutable=True, **_POS),
+       runtime_setter="set_target_speed", **_POS),
     _p("vehicle.max_acceleration", "float", 5.0, "m/s^2",
        "Bound on the acceleration used to ramp run-time speed changes", maximum=100.0, **_POS),
     _p("vehicle.car_body_mass", "float", 2000.0, "kg", "Car body mass per wheel", **_POS),
@@ -93,7 +99,7 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
        minimum=-1.0e6, maximum=1.0e6),
     _p("transition.stiffness_ratio", "float", 1.0, "",
        "k2/k1 beyond the transition; 1 means a uniform track (no transition)",
-       maximum=1000.0, runtime_mutable=True, **_POS),
+       maximum=1000.0, runtime_setter="set_stiffness_ratio", **_POS),
     _p("transition.damping_rule", "str", "sqrt_stiffness", "",
        "Damping beyond the transition: sqrt_stiffness c2 = 2 zeta sqrt(k2 m), constant c2 = c1",
        choices=("sqrt_stiffness", "constant")),
@@ -106,7 +112,7 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
     _p("contact.rail_radius", "float", 0.30, "m", "Railhead transverse radius", **_POS),
     _p("irregularity.amplitude", "float", 0.0005, "m",
        "Amplitude a of the sinusoidal railhead irregularity", maximum=0.05,
-       runtime_mutable=True, **_NONNEG),
+       runtime_setter="set_irregularity_amplitude", **_NONNEG),
     _p("irregularity.wavelength", "float", 1.0, "m", "Irregularity wavelength lambda",
        maximum=100.0, **_POS),
     _p("irregularity.ramp_length", "float", 3.0, "m",

@@ -1,5 +1,5 @@
-"""Thin rclpy adapters around the model: sim_node, param_node, recorder_node."""
+"""Thin rclpy adapters around the model: sim_node, param_node, recorder_node, the replay."""
 
-#: What recorder_node logs once every topic it records has a matched publisher (the pipeline
-#: waits for this line before it lets sim_node run).
+#: What recorder_node logs once every topic it records has a matched publisher (its
+#: ``--ready-file`` appears at the same moment).
 MATCHED_ALL = 'matched publishers on all'

@@ -29,7 +29,7 @@ from rclpy.utilities import remove_ros_args
 from std_srvs.srv import SetBool, Trigger
 
 from rail_mem_sim.model.params import ConfigError
-from rail_mem_sim.schedules import Schedule, load_schedule
+from rail_mem_sim.cases.schedules import Schedule, load_schedule
 from rail_mem_sim_msgs.msg import SimStatus
 
 EXIT_REFUSED, EXIT_NO_SIM, EXIT_TIMEOUT = 2, 3, 4

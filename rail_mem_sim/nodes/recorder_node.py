@@ -2,7 +2,7 @@
 
 Subscribes (reliable, deep queues) to the topic list, takes every message as the CDR bytes that
 arrived (``raw`` subscriptions: no deserialise/serialise round trip, so the bag holds exactly
-what was published) and writes them through :mod:`rail_mem_sim.bagio`, stamped with the
+what was published) and writes them through :mod:`rail_mem_sim.bag`, stamped with the
 receive time. The QoS each topic's publishers offer is stored in the bag.
 
 The bag is closed completely on SIGINT and SIGTERM. The pending MCAP chunk is flushed to disk
@@ -13,53 +13,20 @@ On exit the messages received per topic are printed.
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import time
 from datetime import datetime
+from pathlib import Path
 
 import rclpy
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_parameter_events)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 
-from rail_mem_sim import bagio
+from rail_mem_sim import bag, contract
 from rail_mem_sim.nodes import MATCHED_ALL
+from rail_mem_sim.nodes.interfaces import message_class, profile, stored_qos
 from rail_mem_sim.nodes.spinning import spin_until_shutdown
-
-#: The simulator's topics and their types (sim_node's topic contract).
-SIM_TOPICS = {
-    'rail/deflection': 'rail_mem_sim_msgs/msg/RailDeflection',
-    'vehicle/state': 'rail_mem_sim_msgs/msg/VehicleState',
-    'contact/state': 'rail_mem_sim_msgs/msg/ContactState',
-    'contact/jumping': 'std_msgs/msg/Bool',
-    'sim/status': 'rail_mem_sim_msgs/msg/SimStatus',
-    'sim/run_info': 'rail_mem_sim_msgs/msg/RunInfo',
-    '/clock': 'rosgraph_msgs/msg/Clock',
-    '/parameter_events': 'rcl_interfaces/msg/ParameterEvent',
-}
-#: Topics published transient-local: subscribe the same way to receive what came before us.
-LATCHED_TOPICS = ('sim/run_info',)
-
-
-def message_class(msgtype: str):
-    """The rosidl Python class of ``pkg/msg/Name``."""
-    package, _, name = msgtype.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
-
-
-def stored_qos(profile: QoSProfile):
-    """An rclpy QoS profile as the bag stores it."""
-    return bagio.make_qos(
-        reliability=profile.reliability.name, durability=profile.durability.name,
-        history=profile.history.name, depth=profile.depth,
-        deadline_ns=profile.deadline.nanoseconds or None,
-        lifespan_ns=profile.lifespan.nanoseconds or None,
-        liveliness=profile.liveliness.name,
-        lease_ns=profile.liveliness_lease_duration.nanoseconds or None,
-        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
-
 
 class RecorderNode(Node):
     """Subscribe to a list of topics and write every message into one bag."""
@@ -69,7 +36,7 @@ class RecorderNode(Node):
         self.queue_depth = int(self.declare_parameter('queue_depth', options.queue_depth).value)
         topics = list(self.declare_parameter('topics', options.topics).value)
         flush_period = float(self.declare_parameter('flush_period', options.flush_period).value)
-        self.bag = bagio.BagWriter(
+        self.bag = bag.BagWriter(
             options.bag, split_bytes=int(options.split_size * 1e6),
             split_seconds=options.split_duration, chunk_bytes=int(options.chunk_kb * 1024))
         self.received: dict[str, int] = {}
@@ -83,6 +50,7 @@ class RecorderNode(Node):
         self.match_timer = self.create_timer(0.05, self._report_matches)
         if self.waiting:
             self.create_timer(0.5, self._resolve_waiting)
+        self.ready_file = options.ready_file
         self.started = time.monotonic()
         self.get_logger().info(
             f'recording {len(topics)} topics into {self.bag.path} (chunk flushed every '
@@ -91,22 +59,12 @@ class RecorderNode(Node):
     # --- subscriptions -----------------------------------------------------------------------
     def _subscribe_or_wait(self, topic: str) -> None:
         name = self.resolve_topic_name(topic)
-        msgtype = SIM_TOPICS.get(topic) or SIM_TOPICS.get(name.lstrip('/')) or SIM_TOPICS.get(name)
-        if msgtype is None:
+        known = contract.find(topic) or contract.find(name)
+        if known is None:
             # Not one of the simulator's topics: take its type from the graph once it appears.
             self.waiting.append(name)
             return
-        self._subscribe(name, msgtype, self._qos_for(topic))
-
-    def _qos_for(self, topic: str) -> QoSProfile:
-        if topic == '/parameter_events':
-            return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(
-                self.queue_depth, qos_profile_parameter_events.depth),
-                reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-        durability = (DurabilityPolicy.TRANSIENT_LOCAL if topic in LATCHED_TOPICS
-                      else DurabilityPolicy.VOLATILE)
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.queue_depth,
-                          reliability=ReliabilityPolicy.RELIABLE, durability=durability)
+        self._subscribe(name, known.msgtype, profile(known, max(self.queue_depth, known.depth)))
 
     def _subscribe(self, name: str, msgtype: str, qos: QoSProfile) -> None:
         self.types[name] = msgtype
@@ -138,6 +96,8 @@ class RecorderNode(Node):
                 self.get_logger().info(f'matched a publisher on {stream.topic_name}')
         if not self.unmatched and not self.waiting:
             self.get_logger().info(f'{MATCHED_ALL} {len(self.streams)} topics')
+            if self.ready_file:
+                Path(self.ready_file).write_text(f'{len(self.streams)} topics\n', encoding='utf-8')
             self.destroy_timer(self.match_timer)
 
     # --- the hot path ------------------------------------------------------------------------
@@ -168,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog='Example: recorder_node --bag bags/table5 --split-duration 60')
     p.add_argument('--bag', default=datetime.now().strftime('bags/rail_mem_sim_%Y%m%d_%H%M%S'),
                    help='bag directory to create; refused if it exists (default: %(default)s)')
-    p.add_argument('--topics', nargs='+', default=list(SIM_TOPICS),
+    p.add_argument('--topics', nargs='+', default=[t.name for t in contract.RECORDED_TOPICS],
                    help='topics to record (default: the simulator topics, /clock and '
                         '/parameter_events)')
     p.add_argument('--split-size', type=float, default=0.0, metavar='MB',
@@ -177,9 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help='start a new MCAP file every S seconds of recording (0: never)')
     p.add_argument('--queue-depth', type=int, default=10000,
                    help='subscription queue depth per topic (default: %(default)s)')
+    p.add_argument('--ready-file', metavar='FILE',
+                   help='create FILE once every recorded topic has a matched publisher (for '
+                        'scripts that start the publishers paused and wait for the recorder)')
     p.add_argument('--flush-period', type=float, default=0.5, metavar='S',
                    help='flush the pending chunk to disk every S seconds (default: %(default)s)')
-    p.add_argument('--chunk-kb', type=float, default=bagio.DEFAULT_CHUNK_BYTES / 1024,
+    p.add_argument('--chunk-kb', type=float, default=bag.DEFAULT_CHUNK_BYTES / 1024,
                    help='flush the pending chunk when it reaches this size (default: %(default)s)')
     return p
 
@@ -193,7 +156,7 @@ def main(args=None) -> int:
     try:
         node = RecorderNode(options)
         spin_until_shutdown(node)
-    except (bagio.BagError, OSError) as err:
+    except (bag.BagError, OSError) as err:
         print(f'recorder_node: {err}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:   # during start-up, before spinning

@@ -21,33 +21,19 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 
+from rail_mem_sim import contract
 from rail_mem_sim.model.params import SCHEMA, ConfigError, defaults, load_config, validate
 from rail_mem_sim.model.solver import TrackVehicleModel
 from rail_mem_sim.nodes.pacing import StepPacer
+from rail_mem_sim.nodes.interfaces import profile
 from rail_mem_sim.nodes.ros_params import declare_model_parameters, model_values, yaml_text
 from rail_mem_sim.nodes.spinning import spin_until_shutdown
 from rail_mem_sim_msgs.msg import ContactState, RailDeflection, RunInfo, SimStatus, VehicleState
-
-# Reliable and deep enough that a recorder keeps every message at as-fast-as-possible rates.
-STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
-RUN_INFO_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-_SETTERS = {
-    'vehicle.speed': 'set_target_speed',
-    'transition.stiffness_ratio': 'set_stiffness_ratio',
-    'irregularity.amplitude': 'set_irregularity_amplitude',
-}
-
 
 def _doubles(values: np.ndarray) -> array.array:
     out = array.array('d')
@@ -111,18 +97,20 @@ class SimNode(Node):
             raise SystemExit(f'sim_node: invalid parameter: {err}') from None
 
     def _make_interfaces(self) -> None:
-        self.pub_deflection = self.create_publisher(RailDeflection, 'rail/deflection', STREAM_QOS)
-        self.pub_vehicle = self.create_publisher(VehicleState, 'vehicle/state', STREAM_QOS)
-        self.pub_contact = self.create_publisher(ContactState, 'contact/state', STREAM_QOS)
-        self.pub_jumping = self.create_publisher(Bool, 'contact/jumping', STREAM_QOS)
-        self.pub_status = self.create_publisher(SimStatus, 'sim/status', STREAM_QOS)
-        self.pub_run_info = self.create_publisher(RunInfo, 'sim/run_info', RUN_INFO_QOS)
-        self.pub_clock = self.create_publisher(Clock, '/clock', STREAM_QOS)
+        def publisher(msg_class, topic: contract.Topic):
+            return self.create_publisher(msg_class, topic.name, profile(topic))
+        self.pub_deflection = publisher(RailDeflection, contract.RAIL_DEFLECTION)
+        self.pub_vehicle = publisher(VehicleState, contract.VEHICLE_STATE)
+        self.pub_contact = publisher(ContactState, contract.CONTACT_STATE)
+        self.pub_jumping = publisher(Bool, contract.CONTACT_JUMPING)
+        self.pub_status = publisher(SimStatus, contract.SIM_STATUS)
+        self.pub_run_info = publisher(RunInfo, contract.RUN_INFO)
+        self.pub_clock = publisher(Clock, contract.CLOCK)
         self.streams = (self.pub_deflection, self.pub_vehicle, self.pub_contact, self.pub_jumping,
                         self.pub_status, self.pub_run_info, self.pub_clock)
         self.published = {pub.topic_name: 0 for pub in self.streams}
-        self.create_service(Trigger, 'sim/reset', self._on_reset)
-        self.create_service(SetBool, 'sim/pause', self._on_pause)
+        self.create_service(Trigger, contract.RESET_SERVICE, self._on_reset)
+        self.create_service(SetBool, contract.PAUSE_SERVICE, self._on_pause)
         self.timer = self.create_timer(1.0 / self.rate_hz, self._on_tick)
 
     # --- parameters --------------------------------------------------------------------------
@@ -147,8 +135,9 @@ class SimNode(Node):
         applied, pending = [], []
         for name, value in changes.items():
             # A finished run cannot change any more: the new value shapes the next run only.
-            if name in _SETTERS and not self.model.finished:
-                getattr(self.model, _SETTERS[name])(value)
+            setter = SCHEMA[name].runtime_setter
+            if setter and not self.model.finished:
+                getattr(self.model, setter)(value)
                 applied.append(f'{name}={value}')
             else:
                 pending.append(f'{name}={value}')

@@ -18,12 +18,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
-from rail_mem_sim import study  # noqa: E402
-from rail_mem_sim.model.params import validate  # noqa: E402
+from rail_mem_sim.cases.grids import CONTACT_SPEED  # noqa: E402
+from rail_mem_sim.study.record import RunRecord  # noqa: E402
 
-#: Amplitudes (m) of the uniform-track contact comparison: the paper's moderate and severe.
-CONTACT_AMPLITUDES = {"fig3": 2.0e-3, "fig4": 4.0e-3}
-CONTACT_SPEED = 90.0
 #: Wavelengths shown in the zoomed panel of Figs 3 and 4 (ramp-in and first losses of contact).
 CONTACT_ZOOM_CYCLES = 12.0
 #: Table 5 amplitudes (m) of the force-near-transition plots.
@@ -48,20 +45,40 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def contact_comparison(change: study.BaseChange, jobs: int) -> list[dict[str, Any]]:
-    """The Table 3 cases of :data:`CONTACT_AMPLITUDES` at 90 m/s, with Hertz and linear contact."""
-    cases, configs = study.grid_configs("table3", change)
-    chosen = [(case, cfg) for case, cfg in zip(cases, configs)
-              if np.isclose(case["speed_m_s"], CONTACT_SPEED)
-              and any(np.isclose(case["amplitude_m"], a) for a in CONTACT_AMPLITUDES.values())]
-    runs = [(case, validate({**cfg, "contact.model": law}))
-            for case, cfg in chosen for law in ("hertz", "linear")]
-    results = study.run_cases([cfg for _, cfg in runs], jobs, "figures 3-4",
-                              ("time", "rail_deflection_contact", "in_contact"))
-    return [{"case": case, "config": cfg, **res} for (case, cfg), res in zip(runs, results)]
+def deflection_against_cycles(run: RunRecord) -> tuple[np.ndarray, np.ndarray]:
+    """``N = v t / lambda`` and the rail deflection at the contact point (mm, + down)."""
+    cfg = run.config
+    cycles = cfg["vehicle.speed"] * run.arrays["time"] / cfg["irregularity.wavelength"]
+    return cycles, 1e3 * run.arrays["rail_deflection_contact"]
 
 
-def plot_contact_comparison(runs: Sequence[Mapping[str, Any]], amplitude: float,
+def plot_deflection(runs: Sequence[RunRecord], path: Path) -> Path:
+    """Rail deflection at the contact point at every step against N = v t / lambda.
+
+    One panel per irregularity amplitude; one line per run, labelled by what varies.
+    """
+    amplitudes = sorted({r.case["amplitude_m"] for r in runs})
+    fig, axes = plt.subplots(len(amplitudes), 1, figsize=(9.0, 2.6 * len(amplitudes) + 0.8),
+                             constrained_layout=True, squeeze=False, sharex=True)
+    fig.suptitle("Rail deflection at the contact point (every solver step)")
+    for ax, amplitude in zip(axes[:, 0], amplitudes):
+        for run in (r for r in runs if r.case["amplitude_m"] == amplitude):
+            c = run.case
+            ax.plot(*deflection_against_cycles(run), lw=0.7,
+                    label=f"v {c['speed_m_s']:g} m/s, n {c['stiffness_ratio']:g}, "
+                          f"{run.config['contact.model']} ({run.summary['jump_class']})")
+        ax.set_title(f"a = {amplitude * 1e3:g} mm", fontsize="medium")
+        ax.set_ylabel("mm, + down")
+        ax.grid(True, alpha=0.3)
+        ax.invert_yaxis()  # downward deflection drawn downward
+        ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes[-1, 0].set_xlabel("N = v t / λ")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_contact_comparison(runs: Sequence[RunRecord], amplitude: float,
                             path: Path) -> Path:
     """Rail deflection at the contact point against N = v t / lambda, Hertz vs linearised.
 
@@ -72,11 +89,10 @@ def plot_contact_comparison(runs: Sequence[Mapping[str, Any]], amplitude: float,
     fig.suptitle(f"Rail deflection at the contact point, a = {amplitude * 1e3:g} mm, "
                  f"v = {CONTACT_SPEED:g} m/s, uniform track")
     for run in runs:
-        if not np.isclose(run["case"]["amplitude_m"], amplitude):
+        if not np.isclose(run.case["amplitude_m"], amplitude):
             continue
-        cfg, arr, s = run["config"], run["arrays"], run["summary"]
-        cycles = cfg["vehicle.speed"] * arr["time"] / cfg["irregularity.wavelength"]
-        deflection = 1e3 * arr["rail_deflection_contact"]
+        cfg, arr, s = run.config, run.arrays, run.summary
+        cycles, deflection = deflection_against_cycles(run)
         if cfg["contact.model"] == "hertz":
             style = dict(color="tab:red", lw=1.0, zorder=3,
                          label=f"Hertz contact (class {s['jump_class']}, DAF {s['daf']:.2f})")
@@ -114,38 +130,20 @@ def plot_daf_vs_ratio(cells: Sequence[Mapping[str, Any]], path: Path) -> Path:
     return _save(fig, path)
 
 
-def plot_force_near_transition(runs: Sequence[Mapping[str, Any]], amplitude: float,
+def plot_force_near_transition(runs: Sequence[RunRecord], amplitude: float,
                                path: Path) -> Path:
     """Contact force against x - x0 in :data:`TRANSITION_WINDOW`, one line per n."""
     fig, ax = _figure(f"Contact force near the transition, a = {amplitude * 1e3:g} mm, "
                       f"v = 90 m/s", "x − x0 (m)", "contact force / W")
     lo, hi = TRANSITION_WINDOW
-    for run in sorted(runs, key=lambda r: r["case"]["stiffness_ratio"]):
-        if not np.isclose(run["case"]["amplitude_m"], amplitude):
+    for run in sorted(runs, key=lambda r: r.case["stiffness_ratio"]):
+        if not np.isclose(run.case["amplitude_m"], amplitude):
             continue
-        rel = run["arrays"]["position"] - run["config"]["transition.position"]
+        rel = run.arrays["position"] - run.config["transition.position"]
         keep = (rel >= lo) & (rel <= hi)
-        s = run["summary"]
-        ax.plot(rel[keep], run["arrays"]["contact_force"][keep] / s["static_load_N"], lw=0.9,
-                label=f"n = {run['case']['stiffness_ratio']:g} (class {s['jump_class']})")
+        s = run.summary
+        ax.plot(rel[keep], run.arrays["contact_force"][keep] / s["static_load_N"], lw=0.9,
+                label=f"n = {run.case['stiffness_ratio']:g} (class {s['jump_class']})")
     ax.axvline(0.0, color="k", lw=0.8, ls=":", label="transition x0")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     return _save(fig, path)
-
-
-def make_all(out: Path, change: study.BaseChange, jobs: int) -> list[Path]:
-    """Run the cases and write every figure into ``out``; the paths written."""
-    out.mkdir(parents=True, exist_ok=True)
-    runs = contact_comparison(change, jobs)
-    paths = [plot_contact_comparison(runs, a, out / f"{name}_rail_deflection_a{a * 1e3:g}mm.png")
-             for name, a in CONTACT_AMPLITUDES.items()]
-    cases, configs = study.grid_configs("table5", change)
-    results = study.run_cases(configs, jobs, "figures 5-7", ("position", "contact_force"))
-    cells = study.table_cells("table5", cases, [r["summary"] for r in results])
-    paths.append(plot_daf_vs_ratio(cells, out / "fig5_daf_vs_stiffness_ratio.png"))
-    transition_runs = [{"case": c, "config": cfg, **r}
-                       for c, cfg, r in zip(cases, configs, results)]
-    paths += [plot_force_near_transition(transition_runs, a,
-                                         out / f"{name}_force_near_transition_a{a * 1e3:g}mm.png")
-              for name, a in TRANSITION_AMPLITUDES.items()]
-    return paths

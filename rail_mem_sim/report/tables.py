@@ -2,15 +2,18 @@
 
 A *cell* is a mapping with the keys of :data:`CELL_FIELDS`: the case (``amplitude_m``,
 ``speed_m_s``, ``stiffness_ratio``), the model's result (``jump_class``, ``jump_count``,
-``daf``) and the paper's class (``paper_class``, None where the paper publishes none). The
-study CLI and the bag analysis both build cells and hand them here; this module imports
-neither the model nor ROS.
+``daf``) and the paper's class (``paper_class``, None where the paper publishes none).
+:func:`cells` builds them from run records, whether the study ran them or a bag holds them;
+this module never runs the model and imports no ROS.
 """
 from __future__ import annotations
 
 import csv
 import io
 from typing import Any, Iterable, Mapping, Sequence
+
+from rail_mem_sim.model import paper
+from rail_mem_sim.study.record import RunRecord
 
 CELL_FIELDS = ("amplitude_m", "speed_m_s", "stiffness_ratio",
                "jump_class", "jump_count", "daf", "paper_class")
@@ -20,6 +23,27 @@ COLUMN_LABELS = {
     "speed_m_s": lambda v: f"{v:g} m/s",
     "stiffness_ratio": lambda n: f"n={n:g}",
 }
+
+
+def published_class(case: Mapping[str, float], table: str | None = None) -> str | None:
+    """The class the paper publishes for a case: in ``table``, or else in Table 5, then
+    Table 3 (the two agree where they overlap); None where it publishes none."""
+    for name in (table,) if table else ("table5", "table3"):
+        found = paper.paper_class(name, **case)
+        if found is not None:
+            return found
+    return None
+
+
+def cells(records: Iterable[RunRecord], table: str | None = None) -> list[dict[str, Any]]:
+    """One cell per record, in order, with the paper's class of ``table`` (see
+    :func:`published_class`)."""
+    out = []
+    for record in records:
+        case, s = record.case, record.summary
+        out.append({**case, "jump_class": s["jump_class"], "jump_count": s["jump_count"],
+                    "daf": s["daf"], "paper_class": published_class(case, table)})
+    return out
 
 
 def is_match(cell: Mapping[str, Any]) -> bool:

@@ -20,7 +20,10 @@ from typing import Any, Mapping
 
 import yaml
 
+from rail_mem_sim.cases.grids import grid_configs
 from rail_mem_sim.model.params import DISCRETISATION_KEYS, ConfigError, flatten
+from rail_mem_sim.paths import share_path
+
 _TOP_KEYS = {'name', 'description', 'grid', 'cases', 'steps', 'initial', 'reset_first', 'until_finished'}
 
 
@@ -54,12 +57,8 @@ class Schedule:
 
 
 def schedules_dir() -> Path:
-    """``config/schedules`` in a checkout, else in the installed share of rail_mem_sim."""
-    here = Path(__file__).resolve().parent.parent / 'config' / 'schedules'
-    if here.is_dir():
-        return here
-    from ament_index_python.packages import get_package_share_directory  # installed layout only
-    return Path(get_package_share_directory('rail_mem_sim')) / 'config' / 'schedules'
+    """The shipped ``config/schedules`` folder."""
+    return share_path('config', 'schedules')
 
 
 def resolve(name_or_path: str) -> Path:
@@ -83,7 +82,6 @@ def _values(raw: Any, where: str) -> dict[str, Any]:
 
 
 def _grid_cases(table: str) -> tuple[list[Case], dict[str, Any]]:
-    from rail_mem_sim.study import grid_configs  # the study's own expansion: one source of truth
     labels, configs = grid_configs(table)
     # The discretisation is read-only in sim_node: a case must agree with the node on it.
     cases = [Case(dict(label), {k: v for k, v in cfg.items() if k not in DISCRETISATION_KEYS})

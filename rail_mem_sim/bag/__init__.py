@@ -39,6 +39,8 @@ from rosbags.rosbag2.storage_mcap import McapReader
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 from rosbags.typesys.store import Typestore
 
+from rail_mem_sim.paths import share_candidates
+
 MSG_PACKAGE = 'rail_mem_sim_msgs'
 BAG_VERSION = 9
 #: Separator between a type's definition and its dependencies in a ``ros2msg`` schema.
@@ -62,12 +64,7 @@ class BagExistsError(BagError, FileExistsError):
 
 def msg_defs_dirs() -> list[Path]:
     """Folders that may hold the ``.msg`` files: the checkout, then the installed shares."""
-    dirs = [Path(__file__).resolve().parent.parent / 'msg_defs' / 'msg']
-    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
-    import sys
-    for prefix in [*filter(None, prefixes), sys.prefix]:
-        dirs.append(Path(prefix) / 'share' / 'rail_mem_sim' / 'msg_defs' / 'msg')
-    return dirs
+    return share_candidates('msg_defs', 'msg')
 
 
 @functools.lru_cache(maxsize=1)

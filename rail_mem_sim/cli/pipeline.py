@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-from rail_mem_sim.nodes import MATCHED_ALL
 
 PROG = 'rail-mem-pipeline'
 _STAGE_TIMEOUT_S = 20.0
@@ -71,13 +70,14 @@ class Stage:
         return '\n'.join(text[-lines:])
 
 
-def _wait_for_matches(recorder: Stage, sim: Stage, timeout: float) -> None:
-    """Block until the recorder reports a matched publisher on every topic it records.
+def _wait_for_matches(recorder: Stage, sim: Stage, ready: Path, timeout: float) -> None:
+    """Block until the recorder has a matched publisher on every topic it records (it then
+    creates its ``--ready-file``).
 
     sim_node waits paused meanwhile; only then can no message of the schedule be missed.
     """
     deadline = time.monotonic() + timeout
-    while MATCHED_ALL not in recorder.log_path.read_text(encoding='utf-8', errors='replace'):
+    while not ready.exists():
         for stage in (recorder, sim):
             if not stage.alive():
                 raise PipelineError(f'{stage.name} exited early (code {stage.process.returncode}):\n'
@@ -104,12 +104,14 @@ def run(options: argparse.Namespace) -> int:
         sim_params += ['--params-file', options.params_file]
     stages: list[Stage] = []
     try:
-        recorder = Stage('recorder_node', ['--bag', str(bag)], log_dir)
+        ready = log_dir / 'recorder.ready'
+        ready.unlink(missing_ok=True)
+        recorder = Stage('recorder_node', ['--bag', str(bag), '--ready-file', str(ready)], log_dir)
         stages.append(recorder)
         sim = Stage('sim_node', sim_params, log_dir)
         stages.append(sim)
         _say(f'recording to {bag}; logs in {log_dir}')
-        _wait_for_matches(recorder, sim, options.wait)
+        _wait_for_matches(recorder, sim, ready, options.wait)
         _say(f'running schedule {options.schedule}')
         scheduler = Stage('param_node', ['--schedule', options.schedule, '--wait', str(options.wait)],
                           log_dir, echo=True)

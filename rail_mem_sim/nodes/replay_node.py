@@ -17,44 +17,24 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from rail_mem_sim import bagio
-from rail_mem_sim.nodes.recorder_node import message_class
+from rail_mem_sim import bag
+from rail_mem_sim.nodes.interfaces import message_class, replay_qos
 
 PROG = 'rail-mem-replay'
-
-
-#: Depth used when the bag stores none (discovery does not announce history or depth).
-REPLAY_DEPTH = 200
-
-
-def publisher_qos(stored) -> QoSProfile:
-    """The rclpy profile for the first stored one: its reliability and durability, keep-last."""
-    reliability, durability = ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE
-    depth = REPLAY_DEPTH
-    if stored:
-        q = stored[0]
-        reliability = ReliabilityPolicy[q.reliability.name] if q.reliability.name in (
-            'RELIABLE', 'BEST_EFFORT') else reliability
-        durability = DurabilityPolicy[q.durability.name] if q.durability.name in (
-            'VOLATILE', 'TRANSIENT_LOCAL') else durability
-        depth = q.depth if q.history.name == 'KEEP_LAST' and q.depth > 0 else depth
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
-                      durability=durability)
 
 
 class ReplayNode(Node):
     """Publishers for the recorded topics and the timed loop that feeds them."""
 
-    def __init__(self, reader: bagio.BagReader, topics: Sequence[str] | None) -> None:
+    def __init__(self, reader: bag.BagReader, topics: Sequence[str] | None) -> None:
         super().__init__('rail_mem_replay')
         self.reader = reader
         wanted = {t.lstrip('/') for t in topics} if topics else None
         self.topics = [t for t in reader.topics if wanted is None or t.lstrip('/') in wanted]
         qos = reader.offered_qos()
         self.publishers_by_topic = {
-            t: self.create_publisher(message_class(reader.topics[t][0]), t, publisher_qos(qos.get(t)))
+            t: self.create_publisher(message_class(reader.topics[t][0]), t, replay_qos(qos.get(t)))
             for t in self.topics}
 
     def play(self, rate: float) -> int:
@@ -110,8 +90,8 @@ def main(args=None) -> int:
         print(f'{PROG}: --rate must be positive, got {options.rate:g}', file=sys.stderr)
         return 2
     try:
-        reader = bagio.BagReader(options.bag)
-    except bagio.BagError as err:
+        reader = bag.BagReader(options.bag)
+    except bag.BagError as err:
         print(f'{PROG}: {err}', file=sys.stderr)
         return 2
     for warning in reader.warnings:
@@ -132,7 +112,7 @@ def main(args=None) -> int:
                   file=sys.stderr)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except bagio.BagError as err:
+    except bag.BagError as err:
         print(f'{PROG}: {err}', file=sys.stderr)
         return 2
     finally:

@@ -1,0 +1,73 @@
+"""The paper's grids (``config/table3.yaml``, ``config/table5.yaml``) as validated cases.
+
+One expansion serves the study, the figures and param_node's ``grid:`` schedules, so a case
+run through the nodes is the very configuration the study runs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from rail_mem_sim.model.params import GridSpec, load_config, load_grid, parse_override, read_yaml, validate
+from rail_mem_sim.paths import share_path
+
+#: The cases of the contact-law comparison (the paper's Figs 3 and 4): amplitude per figure.
+CONTACT_AMPLITUDES = {'fig3': 2.0e-3, 'fig4': 4.0e-3}
+CONTACT_SPEED = 90.0
+
+
+def config_dir() -> Path:
+    """The shipped ``config/`` folder."""
+    return share_path('config')
+
+
+@dataclass(frozen=True)
+class BaseChange:
+    """A change of a grid's base parameters (``--config FILE``, ``--set KEY=VALUE``).
+
+    The file goes on top of the grid's base parameter set; the grid's own layout (window,
+    run length, uniform track for Table 3) is then applied again, so a full parameter file
+    cannot undo it; ``--set`` comes last and may change anything but the grid axes.
+    """
+
+    config_file: str | None = None
+    overrides: tuple[str, ...] = ()
+
+    @classmethod
+    def checked(cls, config_file: str | None, overrides: Sequence[str]) -> 'BaseChange':
+        """The change, after reporting a bad file or value (ConfigError) before any run."""
+        load_config(config_file, overrides)
+        return cls(config_file, tuple(overrides))
+
+
+def case_label(config: Mapping[str, Any]) -> dict[str, float]:
+    """The grid coordinates of a configuration: amplitude, speed and stiffness ratio."""
+    return {'amplitude_m': float(config['irregularity.amplitude']),
+            'speed_m_s': float(config['vehicle.speed']),
+            'stiffness_ratio': float(config['transition.stiffness_ratio'])}
+
+
+def grid_configs(table: str, change: BaseChange = BaseChange()) -> tuple[list[dict], list[dict]]:
+    """The cases of a paper grid (amplitude, speed, stiffness ratio) and their configurations."""
+    path = config_dir() / f'{table}.yaml'
+    spec = load_grid(path)
+    layout = {k.removeprefix('config.'): v for k, v in read_yaml(path).items()
+              if k.startswith('config.')}
+    user = read_yaml(change.config_file) if change.config_file else {}
+    base = {**spec.config, **user, **layout, **dict(map(parse_override, change.overrides))}
+    spec = GridSpec(validate(base), spec.axes, spec.run)
+    configs = [config for _, config in spec.cases()]
+    return [case_label(c) for c in configs], configs
+
+
+def contact_comparison_configs(change: BaseChange = BaseChange()) -> list[dict]:
+    """The Table 3 cases of :data:`CONTACT_AMPLITUDES` at 90 m/s, each with Hertz and with
+    linearised contact (in that order)."""
+    cases, configs = grid_configs('table3', change)
+    chosen = [cfg for case, cfg in zip(cases, configs)
+              if np.isclose(case['speed_m_s'], CONTACT_SPEED)
+              and any(np.isclose(case['amplitude_m'], a) for a in CONTACT_AMPLITUDES.values())]
+    return [validate({**cfg, 'contact.model': law}) for cfg in chosen for law in ('hertz', 'linear')]

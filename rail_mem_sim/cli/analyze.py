@@ -1,0 +1,152 @@
+"""rail-mem-analyze: DAF and jump-class tables from recorded bags, and bag recovery.
+
+The runs come from :mod:`rail_mem_sim.study.recorded` (the same summary as the study);
+tables and plots from :mod:`rail_mem_sim.report`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from rail_mem_sim import bag
+from rail_mem_sim.model.params import ConfigError
+from rail_mem_sim.report import tables
+from rail_mem_sim.study.recorded import Run, finish_run, read_runs
+
+PROG = 'rail-mem-analyze'
+
+EXIT_OK, EXIT_NO_RESULT, EXIT_BAD_BAG = 0, 1, 2
+
+
+# --------------------------------------------------------------------------- cells and tables
+
+def table_column(cells: Sequence[Mapping[str, Any]]) -> str:
+    """Columns by stiffness ratio when the runs vary it (Table 5), else by speed (Table 3)."""
+    return 'stiffness_ratio' if len({c['stiffness_ratio'] for c in cells}) > 1 else 'speed_m_s'
+
+
+def write_outputs(runs: Sequence[Run], cells: list[dict[str, Any]], out: Path) -> list[Path]:
+    """Markdown, CSV, JSON tables and the PNG plots into ``out``; the paths written."""
+    from rail_mem_sim.report import figures  # matplotlib only when plots are asked for
+    out.mkdir(parents=True, exist_ok=True)
+    column = table_column(cells)
+    written = [out / 'table.md', out / 'table.csv', out / 'table.json']
+    written[0].write_text(tables.to_markdown(cells, column) + '\n', encoding='utf-8')
+    written[1].write_text(tables.to_csv(cells), encoding='utf-8')
+    written[2].write_text(json.dumps(tables.to_json(cells), indent=1) + '\n', encoding='utf-8')
+    complete = [r.record for r in runs if r.complete]
+    if len({c['stiffness_ratio'] for c in cells}) > 1:
+        written.append(figures.plot_daf_vs_ratio(cells, out / 'daf_vs_ratio.png'))
+    plot_runs = [r for r in complete if r.config['transition.stiffness_ratio'] != 1.0
+                 or len({c['stiffness_ratio'] for c in cells}) > 1]
+    for amplitude in sorted({r.case['amplitude_m'] for r in plot_runs}):
+        name = f'force_vs_x_minus_x0_a{amplitude * 1e3:g}mm.png'
+        written.append(figures.plot_force_near_transition(plot_runs, amplitude, out / name))
+    if complete:
+        written.append(figures.plot_deflection(complete, out / 'rail_deflection_at_contact.png'))
+    return written
+
+
+# --------------------------------------------------------------------------- command line
+
+HELP_EPILOG = '''\
+forms:
+  rail-mem-analyze BAG... [--out DIR] [--json FILE]
+      analyse recordings: per-run DAF and jump class, the paper-layout table on stdout
+  rail-mem-analyze recover BAG...
+      repair bags whose recorder was killed (metadata.yaml missing, MCAP without summary):
+      rewrites the complete chunks in place, keeps the damaged file as NAME.mcap.unfinished
+      and prints how many messages came back
+
+An unfinished bag can also be analysed directly: its complete chunks are read and a warning
+says how many messages that gave.
+
+exit codes: 0 success; 1 no complete run, or a run with a gap in its steps; 2 a bag is
+missing, unreadable or not a rail_mem_sim recording (or a usage error)
+'''
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The analysis command line."""
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n\n')[0],
+                                epilog=HELP_EPILOG,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 directories (MCAP)')
+    p.add_argument('--out', metavar='DIR', type=Path,
+                   help='write table.md, table.csv, table.json and PNG plots here')
+    p.add_argument('--json', metavar='FILE', type=Path,
+                   help='write the cells as JSON (the shape of `rail-mem-study table5 --json`)')
+    return p
+
+
+def build_recover_parser() -> argparse.ArgumentParser:
+    """The ``recover`` form."""
+    p = argparse.ArgumentParser(prog=f'{PROG} recover',
+                                description='Repair bags whose recorder did not close them.')
+    p.add_argument('bags', nargs='+', metavar='BAG')
+    return p
+
+
+def _fail(message: str, code: int) -> int:
+    print(f'{PROG}: {message}', file=sys.stderr)
+    return code
+
+
+def cmd_recover(argv: Sequence[str]) -> int:
+    """Repair each bag; exit 2 if one cannot be repaired."""
+    args = build_recover_parser().parse_args(argv)
+    code = EXIT_OK
+    for path in args.bags:
+        try:
+            print(bag.recover(path).text())
+        except (bag.BagError, OSError, ConfigError) as err:
+            code = _fail(str(err), EXIT_BAD_BAG)
+    return code
+
+
+def cmd_analyze(argv: Sequence[str]) -> int:
+    """Analyse the bags, print the table, write the requested files."""
+    args = build_parser().parse_args(argv)
+    runs: list[Run] = []
+    for path in args.bags:
+        try:
+            found, warnings = read_runs(path, progress=True)
+        except (bag.BagError, OSError, ConfigError) as err:
+            return _fail(str(err), EXIT_BAD_BAG)
+        for w in warnings:
+            print(f'{PROG}: warning: {w}', file=sys.stderr)
+        runs += [finish_run(r) for r in found]
+    gaps = [r for r in runs if r.problem.startswith(('gap', 'overlap'))]
+    for run in runs:
+        if not run.complete:
+            print(f'{PROG}: {"error" if run in gaps else "partial run"}: {run.describe()}',
+                  file=sys.stderr)
+    cells = tables.cells(r.record for r in runs if r.complete)
+    if not cells:
+        return _fail(f'no complete run in {", ".join(args.bags)} ({len(runs)} partial)',
+                     EXIT_NO_RESULT)
+    print(tables.to_markdown(cells, table_column(cells)))
+    print(f'{len(cells)} complete run(s), {len(runs) - len(cells)} partial', file=sys.stderr)
+    if args.json:
+        document = tables.to_json(cells)
+        document['partial_runs'] = [r.describe() for r in runs if not r.complete]
+        args.json.write_text(json.dumps(document, indent=1) + '\n', encoding='utf-8')
+    if args.out:
+        for p in write_outputs(runs, cells, args.out):
+            print(f'wrote {p}', file=sys.stderr)
+    return EXIT_NO_RESULT if gaps else EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``rail-mem-analyze``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == 'recover':
+        return cmd_recover(argv[1:])
+    return cmd_analyze(argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,180 @@
+"""rail-mem-study: run the train-track model without ROS, reproduce the paper's tables and figures.
+
+Commands
+--------
+``run``      one simulation; a JSON summary on stdout, optionally a time-series CSV.
+``table3``   the paper's Table 3 grid (uniform track), model beside paper.
+``table5``   the paper's Table 5 grid (stiffness transition at 90 m/s), model beside paper.
+``figures``  PNG plots in the manner of the paper's Figures 3-7.
+
+Progress goes to stderr, results to stdout; a bad input ends with a one-line message and a
+non-zero exit code.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from rail_mem_sim.cases.grids import (CONTACT_AMPLITUDES, BaseChange, contact_comparison_configs,
+                                      grid_configs)
+from rail_mem_sim.model.params import ConfigError, load_config
+from rail_mem_sim.progress import ProgressBar
+from rail_mem_sim.report import tables
+from rail_mem_sim.study.record import RunRecord
+from rail_mem_sim.study.runner import TIMESERIES_COLUMNS, plain, run_cases, simulate, write_timeseries
+
+PROG = "rail-mem-study"
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    config = load_config(args.config, args.set)
+    fields = [f for _, f in TIMESERIES_COLUMNS] if args.timeseries else []
+    bar = ProgressBar(config["solver.distance"], "run")
+    record, model = simulate(config, fields, progress=bar.update)
+    bar.close()
+    summary = record.summary
+    if args.profile:
+        r, deflection = model.rail_profile()
+        summary["rail_profile"] = {"r_m": plain(np.asarray(r)),
+                                   "deflection_m": plain(np.asarray(deflection))}
+    if args.timeseries:
+        write_timeseries(args.timeseries, record.arrays)
+    json.dump(summary, sys.stdout, allow_nan=False)
+    sys.stdout.write("\n")
+    return 0
+
+
+# --------------------------------------------------------------------------- the paper's grids
+
+def run_table(table: str, change: BaseChange, jobs: int,
+              fields: Sequence[str] = ()) -> tuple[list[dict], list[RunRecord], float]:
+    """Run a paper grid with a change of its base parameters.
+
+    Returns the table cells, the per-case records (summary and requested arrays) and the
+    grid's wall time in seconds.
+    """
+    _, configs = grid_configs(table, change)
+    t0 = time.perf_counter()
+    records = run_cases(configs, jobs, table, fields)
+    wall = time.perf_counter() - t0
+    return tables.cells(records, table), records, wall
+
+
+def cmd_table(args: argparse.Namespace) -> int:
+    cells, _, wall = run_table(args.command, BaseChange.checked(args.config, args.set), args.jobs)
+    column = "speed_m_s" if args.command == "table3" else "stiffness_ratio"
+    print(tables.to_markdown(cells, column))
+    print(f"{args.command}: {len(cells)} cases on {args.jobs} process(es) in {wall:.1f} s",
+          file=sys.stderr)
+    if args.json:
+        document = tables.to_json(cells)
+        document["wall_time_s"] = wall
+        document["jobs"] = args.jobs
+        Path(args.json).write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+    return 0
+
+
+# --------------------------------------------------------------------------- command line
+
+def _add_config_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FILE",
+                   help="YAML parameter file (flat dotted or nested keys) on top of the defaults")
+    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                   help="override one parameter, e.g. --set vehicle.speed=70 (repeatable)")
+
+
+def _jobs(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--jobs must be at least 1, got {value}")
+    return value
+
+
+def _add_jobs_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1,
+                   help="worker processes, one case each at a time (default: all cores)")
+
+
+GRID_NOTE = ("The grid, its axes and its run layout come from config/%s.yaml. --config FILE "
+             "replaces values of the base parameter set (the grid's layout is kept), --set "
+             "KEY=VALUE changes anything but the grid axes, e.g. --set "
+             "vehicle.wheelset_mass=658 for a sensitivity run.")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("run", help="one simulation, JSON summary on stdout",
+                       description="Run one case to solver.distance and print a JSON summary.")
+    _add_config_options(p)
+    p.add_argument("--timeseries", metavar="FILE.csv",
+                   help="write one CSV row per time step: " +
+                   ", ".join(h for h, _ in TIMESERIES_COLUMNS))
+    p.add_argument("--profile", action="store_true",
+                   help="add the rail deflection profile at the last step (rail_profile)")
+    p.set_defaults(func=cmd_run)
+
+    for name, what in (("table3", "Table 3: uniform track, classes by amplitude and speed"),
+                       ("table5", "Table 5: transition at 90 m/s, classes by amplitude and n")):
+        p = sub.add_parser(name, help=what,
+                           description=f"Run the paper's {what}; Markdown on stdout. "
+                           + GRID_NOTE % name)
+        _add_config_options(p)
+        _add_jobs_option(p)
+        p.add_argument("--json", metavar="FILE",
+                       help='write {"cells": [...], "matches": k, "total": m}')
+        p.set_defaults(func=cmd_table)
+
+    p = sub.add_parser("figures", help="PNG plots in the manner of the paper's Figs 3-7",
+                       description="Write fig3_*.png ... fig7_*.png in the manner of the "
+                       "paper, from the Table 3 and Table 5 grids. " + GRID_NOTE % "table3/table5")
+    _add_config_options(p)
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder (created)")
+    _add_jobs_option(p)
+    p.set_defaults(func=cmd_figures)
+    return parser
+
+
+def cmd_figures(args: argparse.Namespace) -> int:
+    from rail_mem_sim.report import figures  # matplotlib only when figures are asked for
+    out, change = Path(args.out), BaseChange.checked(args.config, args.set)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = run_cases(contact_comparison_configs(change), args.jobs, "figures 3-4",
+                     ("time", "rail_deflection_contact", "in_contact"))
+    written = [figures.plot_contact_comparison(runs, a, out / f"{name}_rail_deflection_a{a * 1e3:g}mm.png")
+               for name, a in CONTACT_AMPLITUDES.items()]
+    cells, records, _ = run_table("table5", change, args.jobs, ("position", "contact_force"))
+    written.append(figures.plot_daf_vs_ratio(cells, out / "fig5_daf_vs_stiffness_ratio.png"))
+    written += [figures.plot_force_near_transition(
+        records, a, out / f"{name}_force_near_transition_a{a * 1e3:g}mm.png")
+        for name, a in figures.TRANSITION_AMPLITUDES.items()]
+    for path in written:
+        print(path)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``rail-mem-study``; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+    except OSError as exc:
+        print(f"{PROG}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

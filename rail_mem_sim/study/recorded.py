@@ -1,0 +1,194 @@
+"""Runs read back from bags of sim_node's topics, as :class:`~.record.RunRecord`.
+
+A bag is split into runs: ``run_id`` changes at every reset and ``sim/run_info`` carries each
+run's full configuration (a new revision at every run-time parameter change). The
+``contact/state`` arrays of a run are joined in step order (``first_step`` must continue
+without a gap) and handed to the same :func:`rail_mem_sim.model.jumps.summarize` that the
+study calls, so a lossless bag gives the study's result exactly. A run counts when it was
+recorded from its first step to ``solver.distance``; other runs are reported as partial.
+
+Data flows one way: this module reads bags and never imports the nodes.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from rail_mem_sim import bag, contract
+from rail_mem_sim.cases.grids import case_label
+from rail_mem_sim.model.jumps import summarize
+from rail_mem_sim.model.params import analysis_layout, validate
+from rail_mem_sim.progress import ProgressBar
+from rail_mem_sim.study.record import RunRecord
+
+#: Topics the analysis reads (names without the leading slash).
+RUN_INFO, CONTACT = contract.RUN_INFO.name, contract.CONTACT_STATE.name
+#: ContactState array fields and the StepBatch names they are kept under.
+CONTACT_FIELDS = {'time': 'time', 'position': 'position', 'contact_force': 'contact_force',
+                  'in_contact': 'in_contact', 'rail_deflection': 'rail_deflection_contact'}
+
+
+@dataclass
+class Run:
+    """One run of a recording: its configuration, contact history and summary."""
+
+    bag: str
+    run_id: int
+    revisions: list[dict[str, Any]] = field(default_factory=list)   # RunInfo, by revision
+    chunks: list[dict[str, np.ndarray]] = field(default_factory=list)
+    first_step: int | None = None
+    next_step: int | None = None
+    static_load: float = math.nan
+    last_stamp: float = -math.inf                                    # of the last contact/state
+    complete: bool = False
+    problem: str = ''
+    summary: dict[str, Any] = field(default_factory=dict)
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def effective_revisions(self) -> list[dict[str, Any]]:
+        """Revisions in force while steps were recorded: a change takes effect after its stamp,
+        so one made once the run had finished (stamp = the last step's) never shaped its data."""
+        live = [r for r in self.revisions if r['stamp'] < self.last_stamp]
+        return live or self.revisions[:1]
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The configuration in force at the run's last recorded step."""
+        revisions = self.effective_revisions
+        return revisions[-1]['config'] if revisions else {}
+
+    @property
+    def case(self) -> dict[str, float]:
+        """The case of the paper's grids this run belongs to."""
+        return case_label(self.config)
+
+    @property
+    def record(self) -> RunRecord:
+        """The run as the study's record (meaningful once :func:`finish_run` has run)."""
+        return RunRecord(self.config, self.summary, self.arrays, f'{self.bag} run {self.run_id}')
+
+    def describe(self) -> str:
+        """One line naming the run and its state."""
+        text = f'{self.bag} run {self.run_id}'
+        if self.revisions:
+            c = self.case
+            text += (f' (a = {c["amplitude_m"] * 1e3:g} mm, v = {c["speed_m_s"]:g} m/s, '
+                     f'n = {c["stiffness_ratio"]:g})')
+        return text + (f': {self.problem}' if self.problem else '')
+
+
+# --------------------------------------------------------------------------- reading a bag
+
+def _topic(name: str) -> str:
+    return name.lstrip('/')
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _run_config(info) -> dict[str, Any]:
+    values = {n: yaml.safe_load(v) for n, v in zip(info.parameter_names, info.parameter_values)}
+    return validate(values)
+
+
+def _add_run_info(runs: dict[int, Run], source: str, info) -> None:
+    run = runs.setdefault(info.run_id, Run(source, info.run_id))
+    if any(r['revision'] == info.revision for r in run.revisions):
+        return  # transient-local repeats of a revision already seen
+    run.revisions.append({'revision': int(info.revision), 'reason': str(info.reason),
+                          'stamp': _seconds(info.header.stamp), 'config': _run_config(info)})
+    run.revisions.sort(key=lambda r: r['revision'])
+
+
+def _add_contact(runs: dict[int, Run], source: str, msg) -> None:
+    run = runs.setdefault(msg.run_id, Run(source, msg.run_id))
+    if run.problem.startswith('gap'):
+        return
+    first, n = int(msg.first_step), len(msg.position)
+    if run.next_step is None:
+        run.first_step = first
+    elif first != run.next_step:
+        kind = 'gap' if first > run.next_step else 'overlap'
+        run.problem = (f'{kind} in contact/state: expected step {run.next_step}, got step '
+                       f'{first} ({abs(first - run.next_step)} steps)')
+        return
+    run.next_step = first + n
+    run.last_stamp = _seconds(msg.header.stamp)
+    run.static_load = float(msg.static_load)
+    run.chunks.append({name: np.asarray(getattr(msg, f)) for f, name in CONTACT_FIELDS.items()})
+
+
+def read_runs(path: str | Path, progress: bool = False) -> tuple[list[Run], list[str]]:
+    """The runs recorded in one bag (not yet summarised) and the reader's warnings.
+
+    Raises
+    ------
+    bag.BagError
+        Missing, unreadable or foreign bag.
+    """
+    reader = bag.BagReader(path)
+    names = {_topic(t): t for t in reader.topics}
+    if CONTACT not in names or RUN_INFO not in names:
+        found = ', '.join(sorted(reader.topics)) or 'no topics'
+        raise bag.BagError(f'{path} holds no rail_mem_sim recording: {CONTACT} and '
+                             f'{RUN_INFO} are missing (found {found})')
+    wanted = [names[t] for t in (RUN_INFO, CONTACT)]
+    total = sum(reader.topics[t][1] for t in wanted)
+    bar = ProgressBar(total, f'reading {Path(path).name}') if progress and total > 20000 else None
+    runs: dict[int, Run] = {}
+    for i, m in enumerate(reader.messages(wanted)):
+        topic = _topic(m.topic)
+        if topic == RUN_INFO:
+            _add_run_info(runs, str(path), m.msg)
+        else:
+            _add_contact(runs, str(path), m.msg)
+        if bar is not None and i % 5000 == 0:
+            bar.update(i)
+    if bar is not None:
+        bar.update(total)
+        bar.close()
+    return [runs[k] for k in sorted(runs)], list(reader.warnings)
+
+
+def finish_run(run: Run) -> Run:
+    """Join the run's arrays, decide whether it is complete and summarise it."""
+    if run.chunks:
+        run.arrays = {f: np.concatenate([c[f] for c in run.chunks]) for f in CONTACT_FIELDS.values()}
+        run.arrays['in_contact'] = run.arrays['in_contact'].astype(bool)
+    run.chunks = []
+    if run.problem:
+        return run
+    if not run.revisions:
+        run.problem = 'no sim/run_info for this run (its configuration is unknown)'
+    elif not run.arrays:
+        run.problem = 'no contact/state messages'
+    elif run.first_step != 0:
+        run.problem = f'recording starts at step {run.first_step}, not at the start of the run'
+    elif run.arrays['position'][-1] < run.config['solver.distance'] - 1e-9:
+        run.problem = (f'recording ends at s = {run.arrays["position"][-1]:.3f} m, before '
+                       f'solver.distance = {run.config["solver.distance"]:g} m')
+    if run.arrays and run.revisions:
+        run.summary = summarize(run.arrays['position'], run.arrays['contact_force'],
+                                run.arrays['in_contact'], run.static_load,
+                                analysis_layout(run.config))
+    run.complete = not run.problem
+    return run
+
+
+def analyze_bag(path: str | Path, progress: bool = False) -> list[Run]:
+    """Every run of a bag, summarised; ``run.complete`` tells the runs that count.
+
+    This is the function to compare with ``rail-mem-study``: for a complete run,
+    ``run.summary`` is ``jumps.summarize`` of the run's full contact history.
+    """
+    runs, _ = read_runs(path, progress)
+    return [finish_run(r) for r in runs]
+
+
