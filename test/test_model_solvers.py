@@ -99,7 +99,7 @@ def test_ramp_step_with_three_change_points_and_contacts_is_the_dense_solve(step
 def test_factorisation_restarted_at_a_row_equals_the_full_one_bit_for_bit():
     st = _rail().state
     lu, inv = st.lu.copy(), st.inv.copy()
-    st.bands[kernel.EFF, 703:, :] *= 1.01         # entries with row and column >= 700 only
+    st.bands[kernel.EFF, :, 703:] *= 1.01         # entries with row and column >= 700 only
     banded.factor_from(st.bands[kernel.EFF], lu, inv, 700)
     banded.factor_from(st.bands[kernel.EFF], st.lu, st.inv, 0)
     assert np.array_equal(lu[700:], st.lu[700:]) and np.array_equal(inv, st.inv)
@@ -107,7 +107,7 @@ def test_factorisation_restarted_at_a_row_equals_the_full_one_bit_for_bit():
 
 def test_zero_pivot_is_reported_with_its_column():
     st = _rail().state
-    st.bands[kernel.EFF, 123, :] = 0.0
+    st.bands[kernel.EFF, :, 123] = 0.0
     assert banded.factor_from(st.bands[kernel.EFF], st.lu, st.inv, 0) == 123
 
 

@@ -14,5 +14,6 @@ os.environ.setdefault("NUMBA_CACHE_DIR", str(
 
 import numba  # noqa: E402  (after the cache location is set)
 
-#: Compiled, cached, no Python objects, exceptions by return code (see the callers).
-jit = numba.njit(cache=True, nogil=True)
+#: Compiled and cached; IEEE division (``x / 0`` is inf, no exception: zero pivots are found
+#: by their callers' checks and reported by return code).
+jit = numba.njit(cache=True, nogil=True, error_model="numpy")

@@ -1,14 +1,14 @@
 """Band matrices of the rail: row storage, assembly from element blocks, no-pivot LU, solves.
 
-Storage is by rows, ``R[i, q] = A[i, i + q - HALF]`` for ``q = 0 .. 2 HALF`` (half-bandwidth
-``HALF = 3``: two DOFs per node, neighbouring nodes coupled), so every row of a product or a
-factorisation is one contiguous run of seven numbers. Factors share the layout: ``F[i, q]``
-holds ``L[i, i + q - 3]`` for ``q < 3`` (unit lower ``L``, diagonal implied) and
-``U[i, i + q - 3]`` for ``q >= 3``; ``inv[i] = 1 / U[i, i]``.
+Matrices are stored by diagonals, ``B[q, i] = A[i, i + q - HALF]`` for ``q = 0 .. 2 HALF``
+(half-bandwidth ``HALF = 3``: two DOFs per node, neighbouring nodes coupled), so products and
+linear combinations run along contiguous vectors (SIMD). Factors are stored by rows, the
+order of the sweeps: ``F[i, q]`` holds ``L[i, i + q - 3]`` for ``q < 3`` (unit lower ``L``,
+diagonal implied) and ``U[i, i + q - 3]`` for ``q >= 3``; ``inv[i] = 1 / U[i, i]``.
 
 The LU is Doolittle's, without pivoting: the effective Newmark matrix of a beam with
 length-scaled rotations is dominated by its bending and mass parts, so no row swap is needed
-(a pivot below ``PIVOT_RTOL`` times its row's size is reported, never silently used). Row
+(a pivot below ``PIVOT_RTOL`` times its diagonal entry is reported, never silently used). Row
 ``j`` of ``U`` and column ``j`` of ``L`` depend only on rows and columns ``<= j`` of ``A``
 and on earlier factors, so after a change confined to rows and columns ``>= k`` the
 factorisation restarts at ``k`` and gives the same bits as a full one.
@@ -21,8 +21,9 @@ from ._jit import jit
 
 HALF = 3
 WIDTH = 2 * HALF + 1
-#: A pivot smaller than this times the 1-norm of its row of A counts as zero.
-PIVOT_RTOL = 1e-13
+#: A pivot smaller than this times its diagonal entry of A counts as zero (the diagonal
+#: dominates: for the rail's effective matrices pivot / diagonal is ~0.5 .. 1).
+PIVOT_RTOL = 1e-12
 
 
 @jit
@@ -33,7 +34,7 @@ def assemble_rows(band, blocks, free, first, last):
     (clamped DOFs) are left out.
     """
     elements = blocks.shape[0]
-    band[first:last + 1, :] = 0.0
+    band[:, first:last + 1] = 0.0
     for e in range(max(0, (first - 2) // 2), min(elements - 1, last // 2) + 1):
         for a in range(4):
             i = 2 * e + a
@@ -41,73 +42,108 @@ def assemble_rows(band, blocks, free, first, last):
                 continue
             for b in range(4):
                 if free[2 * e + b] != 0.0:
-                    band[i, 2 * e + b - i + HALF] += blocks[e, a, b]
+                    band[2 * e + b - i + HALF, i] += blocks[e, a, b]
+
+
+@jit
+def _factor_edge_row(a, lu, inv, j):
+    """Row ``j`` of ``U`` and column ``j`` of ``L`` with bounds (the first and last rows)."""
+    n = a.shape[1]
+    for m in range(j, min(j + HALF, n - 1) + 1):
+        s = a[m - j + HALF, j]
+        for p in range(max(0, m - HALF), j):
+            s -= lu[j, p - j + HALF] * lu[p, m - p + HALF]
+        lu[j, m - j + HALF] = s
+    inv[j] = 1.0 / lu[j, HALF]
+    for i in range(j + 1, min(j + HALF, n - 1) + 1):
+        s = a[j - i + HALF, i]
+        for p in range(max(0, i - HALF), j):
+            s -= lu[i, p - i + HALF] * lu[p, j - p + HALF]
+        lu[i, j - i + HALF] = s * inv[j]
+
+
+@jit
+def _factor_row(a, lu, inv, j):
+    """:func:`_factor_edge_row` for ``HALF <= j < n - HALF``, unrolled (8x faster)."""
+    l3, l2, l1 = lu[j, 0], lu[j, 1], lu[j, 2]
+    pivot = a[3, j] - l3 * lu[j - 3, 6] - l2 * lu[j - 2, 5] - l1 * lu[j - 1, 4]
+    lu[j, 3] = pivot
+    lu[j, 4] = a[4, j] - l2 * lu[j - 2, 6] - l1 * lu[j - 1, 5]
+    lu[j, 5] = a[5, j] - l1 * lu[j - 1, 6]
+    lu[j, 6] = a[6, j]
+    r = inv[j] = 1.0 / pivot
+    lu[j + 1, 2] = (a[2, j + 1] - lu[j + 1, 0] * lu[j - 2, 5] - lu[j + 1, 1] * lu[j - 1, 4]) * r
+    lu[j + 2, 1] = (a[1, j + 2] - lu[j + 2, 0] * lu[j - 1, 4]) * r
+    lu[j + 3, 0] = a[0, j + 3] * r
 
 
 @jit
 def factor_from(a, lu, inv, first):
     """Doolittle LU of band ``a`` into ``lu``/``inv`` for rows ``>= first`` (earlier rows of
     the factors are kept). Returns the column of a zero pivot, or -1."""
-    n = a.shape[0]
+    n = a.shape[1]
     for j in range(first, n):
-        for m in range(j, min(j + HALF, n - 1) + 1):          # row j of U
-            s = a[j, m - j + HALF]
-            for p in range(max(0, m - HALF), j):
-                s -= lu[j, p - j + HALF] * lu[p, m - p + HALF]
-            lu[j, m - j + HALF] = s
-        pivot, size = lu[j, HALF], 0.0
-        for q in range(WIDTH):
-            size += abs(a[j, q])
-        if not abs(pivot) > PIVOT_RTOL * size:
+        if HALF <= j < n - HALF:
+            _factor_row(a, lu, inv, j)
+        else:
+            _factor_edge_row(a, lu, inv, j)
+        if not abs(lu[j, HALF]) > PIVOT_RTOL * abs(a[HALF, j]):
             return j
-        inv[j] = 1.0 / pivot
-        for i in range(j + 1, min(j + HALF, n - 1) + 1):      # column j of L
-            s = a[i, j - i + HALF]
-            for p in range(max(0, i - HALF), j):
-                s -= lu[i, p - i + HALF] * lu[p, j - p + HALF]
-            lu[i, j - i + HALF] = s * inv[j]
     return -1
 
 
 @jit
-def solve_in_place(lu, inv, x, first):
-    """Overwrite ``x`` by ``A^-1 x`` from the factors; ``x`` must be zero before ``first``
-    (a unit vector at ``first`` skips the empty part of the forward sweep)."""
-    n = x.shape[0]
-    for i in range(first + 1, n):
-        s = x[i]
-        for p in range(max(first, i - HALF), i):
-            s -= lu[i, p - i + HALF] * x[p]
-        x[i] = s
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        for m in range(i + 1, min(i + HALF, n - 1) + 1):
-            s -= lu[i, m - i + HALF] * x[m]
-        x[i] = s * inv[i]
+def solve_many(lu, inv, x):
+    """Overwrite every row of ``x`` (right-hand sides, ``(k, n)``) by ``A^-1 x[r]``.
+
+    The sweeps are chains of dependent operations; solving the right-hand sides side by side
+    lets their chains overlap, so a few extra ones cost little.
+    """
+    k, n = x.shape
+    for i in range(1, min(HALF, n)):                       # rows with fewer than HALF left
+        for p in range(i):
+            for r in range(k):
+                x[r, i] -= lu[i, p - i + HALF] * x[r, p]
+    for i in range(HALF, n):
+        l3, l2, l1 = lu[i, 0], lu[i, 1], lu[i, 2]
+        for r in range(k):
+            x[r, i] = x[r, i] - l3 * x[r, i - 3] - l2 * x[r, i - 2] - l1 * x[r, i - 1]
+    for i in range(n - 1, max(n - 1 - HALF, -1), -1):      # rows with fewer than HALF right
+        for m in range(n - 1, i, -1):
+            for r in range(k):
+                x[r, i] -= lu[i, m - i + HALF] * x[r, m]
+        for r in range(k):
+            x[r, i] *= inv[i]
+    for i in range(n - 1 - HALF, -1, -1):
+        u3, u2, u1, d = lu[i, 6], lu[i, 5], lu[i, 4], inv[i]
+        for r in range(k):
+            x[r, i] = (x[r, i] - u3 * x[r, i + 3] - u2 * x[r, i + 2] - u1 * x[r, i + 1]) * d
 
 
 @jit
 def matvec_add(band, x, scale, out):
-    """``out += scale * A x`` for band ``A``."""
+    """``out += scale * A x`` for band ``A``, one diagonal at a time."""
     n = x.shape[0]
-    for i in range(n):
-        s = 0.0
-        for q in range(max(0, HALF - i), min(WIDTH, n + HALF - i)):
-            s += band[i, q] * x[i + q - HALF]
-        out[i] += scale * s
+    for q in range(WIDTH):
+        lo, hi = max(0, HALF - q), min(n, n + HALF - q)
+        # slices indexed from 0: numba then drops the negative-index checks and vectorises
+        d, xs, o = band[q, lo:hi], x[lo + q - HALF:hi + q - HALF], out[lo:hi]
+        for k in range(hi - lo):
+            o[k] += scale * d[k] * xs[k]
 
 
 @jit
-def unit_responses(lu, inv, contact_dofs, responses, compliance):
-    """Rail responses to a unit force at each contact DOF and their compliance matrix.
-
-    ``responses[w]`` := ``A^-1 e_{c_w}`` (m/N per DOF); ``compliance[a, b]`` := rail
-    deflection at contact DOF ``c_a`` per newton at ``c_b`` (down +).
-    """
+def set_unit_loads(contact_dofs, x):
+    """``x[w]`` := unit force at contact DOF ``c_w`` (N, down +)."""
     for w in range(contact_dofs.shape[0]):
-        responses[w, :] = 0.0
-        responses[w, contact_dofs[w]] = 1.0
-        solve_in_place(lu, inv, responses[w], contact_dofs[w])
+        x[w, :] = 0.0
+        x[w, contact_dofs[w]] = 1.0
+
+
+@jit
+def compliance_of(contact_dofs, responses, compliance):
+    """``compliance[a, b]`` := rail deflection at contact DOF ``c_a`` per newton at ``c_b``
+    (m/N, down +), from the unit responses ``responses[b] = A^-1 e_{c_b}``."""
     for a in range(contact_dofs.shape[0]):
         for b in range(contact_dofs.shape[0]):
             compliance[a, b] = responses[b, contact_dofs[a]]
@@ -118,15 +154,16 @@ def superpose(u, responses, forces):
     """``u += sum_w forces[w] * responses[w]``: the contact forces (N, pushing the rail down)
     added to the free response."""
     for w in range(forces.shape[0]):
+        g, f = responses[w], forces[w]
         for i in range(u.shape[0]):
-            u[i] += forces[w] * responses[w, i]
+            u[i] += f * g[i]
 
 
 def to_lapack(band: np.ndarray) -> np.ndarray:
     """The same matrix in LAPACK ``(l + u + 1, n)`` band layout (``scipy.linalg.solve_banded``)."""
-    n = band.shape[0]
+    n = band.shape[1]
     ab = np.zeros((WIDTH, n))
     for q in range(WIDTH):                      # A[i, i + q - HALF] -> ab[2 HALF - q, i + q - HALF]
         i = np.arange(max(0, HALF - q), min(n, n + HALF - q))
-        ab[2 * HALF - q, i + q - HALF] = band[i, q]
+        ab[2 * HALF - q, i + q - HALF] = band[q, i]
     return ab

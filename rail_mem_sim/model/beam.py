@@ -68,13 +68,12 @@ class MovingElementRail:
                          -2.0 * m * newmark.c_v * i["NdN"]])
         e, w = self.elements, len(dofs)
         self.state = kernel.RailState(
-            bands=np.zeros((9, n, banded.WIDTH)), parts=np.zeros((3, e, 4, 4)),
+            bands=np.zeros((9, banded.WIDTH, n)), parts=np.zeros((3, e, 4, 4)),
             found=np.zeros((3, e, 4, 4)), beam=beam,
             integrals=np.ascontiguousarray(np.concatenate([np.stack([nn_poly, ndn_poly]), whole], axis=1)),
             free=free, segments=np.zeros((2, 1)), points=np.zeros(0), rel=np.zeros(0),
             lu=np.zeros((n, banded.WIDTH)), inv=np.zeros(n), contact_dofs=dofs,
-            responses=np.zeros((w, n)), compliance=np.zeros((w, w)), pq=np.zeros(2 * n),
-            u=np.zeros(n))
+            solutions=np.zeros((1 + w, n)), compliance=np.zeros((w, w)), pq=np.zeros(2 * n))
         for part, block in ((kernel.S2, -m * i["dNdN"]), (kernel.S3, -m * i["NdN"]),
                             (kernel.D1, -2.0 * m * i["NdN"]), (kernel.MASS, m * i["NN"])):
             self._assemble(self.state.bands[part], block)
@@ -99,7 +98,9 @@ class MovingElementRail:
         bad = banded.factor_from(st.bands[kernel.EFF], st.lu, st.inv, 0)
         if bad >= 0:
             raise np.linalg.LinAlgError(f"zero pivot in column {bad} of the effective matrix")
-        banded.unit_responses(st.lu, st.inv, st.contact_dofs, st.responses, st.compliance)
+        banded.set_unit_loads(st.contact_dofs, st.responses)
+        banded.solve_many(st.lu, st.inv, st.responses)
+        banded.compliance_of(st.contact_dofs, st.responses, st.compliance)
 
     def phase(self) -> int:
         """Multi-phase index (1 ahead, 2 inside, 3 behind) of the first change point; 1
@@ -119,9 +120,9 @@ class MovingElementRail:
         k, _, c_ndn = st.found
         blocks = (self.flexural_rigidity * i["ddNddN"] - m * speed * speed * i["dNdN"]
                   + k - speed * c_ndn)
-        band = np.zeros_like(st.lu)
+        band = np.zeros((banded.WIDTH, self.n_dof))
         banded.assemble_rows(band, np.ascontiguousarray(blocks), st.free, 0, self.n_dof - 1)
-        band[self.fixed_dofs, banded.HALF] = 1.0
+        band[banded.HALF, self.fixed_dofs] = 1.0
         load_vector = np.zeros(self.n_dof)
         load_vector[self.contact_dof] = load
         return solve_banded((banded.HALF, banded.HALF), banded.to_lapack(band), load_vector)

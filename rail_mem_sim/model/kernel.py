@@ -43,8 +43,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ._jit import jit
-from .banded import HALF, WIDTH, assemble_rows, factor_from, matvec_add, solve_in_place, \
-    superpose, unit_responses
+from .banded import HALF, WIDTH, assemble_rows, compliance_of, factor_from, matvec_add, \
+    set_unit_loads, solve_many, superpose
 from .contact import solve_hertz, solve_linear
 from .foundation import element_foundation, swept_elements
 from .irregularity import height_at
@@ -68,7 +68,7 @@ _height = jit(height_at)
 class RailState(NamedTuple):
     """Arrays of the rail the kernel updates in place (``n`` DOFs, ``E`` elements)."""
 
-    bands: np.ndarray          # (9, n, WIDTH) band parts and current matrices (rows S0 ..)
+    bands: np.ndarray          # (9, WIDTH, n) band parts and current matrices (rows S0 ..)
     parts: np.ndarray          # (3, E, 4, 4) element blocks of S0, S1, D0
     found: np.ndarray          # (3, E, 4, 4) int k N^T N, int c N^T N, int c N^T N' per element
     beam: np.ndarray           # (2, 4, 4) foundation-free element blocks of S0, S1
@@ -80,10 +80,19 @@ class RailState(NamedTuple):
     lu: np.ndarray             # (n, WIDTH) factors of the effective band
     inv: np.ndarray            # (n,) inverse pivots
     contact_dofs: np.ndarray   # (wheels,) int
-    responses: np.ndarray      # (wheels, n) unit responses g_w
+    solutions: np.ndarray      # (1 + wheels, n) rail displacement u, unit responses g_w
     compliance: np.ndarray     # (wheels, wheels) rail compliance at the contact DOFs (m/N)
     pq: np.ndarray             # (2 n,) scaled Newmark history [P, Q]
-    u: np.ndarray              # (n,) rail displacement (m, down +)
+
+    @property
+    def u(self) -> np.ndarray:
+        """Rail displacement (m, down +; rotations times the element length)."""
+        return self.solutions[0]
+
+    @property
+    def responses(self) -> np.ndarray:
+        """Unit responses ``g_w = A^-1 e_{c_w}`` (m/N), one row per contact DOF."""
+        return self.solutions[1:]
 
 
 class VehicleState(NamedTuple):
@@ -100,11 +109,15 @@ class VehicleState(NamedTuple):
 @jit
 def combine(bands, speed, accel, first, last):
     """Rows ``first..last`` of the effective and damping bands at ``(v, a)``."""
-    for i in range(first, last + 1):
-        for q in range(WIDTH):
-            bands[EFF, i, q] = (bands[S0, i, q] + speed * bands[S1, i, q]
-                                + speed * speed * bands[S2, i, q] + accel * bands[S3, i, q])
-            bands[DAMP, i, q] = bands[D0, i, q] + speed * bands[D1, i, q]
+    v2, rows = speed * speed, slice(first, last + 1)
+    for q in range(WIDTH):
+        # slices indexed from 0: numba then drops the negative-index checks and vectorises
+        eff, damp = bands[EFF, q, rows], bands[DAMP, q, rows]
+        s0, s1, s2, s3 = bands[S0, q, rows], bands[S1, q, rows], bands[S2, q, rows], bands[S3, q, rows]
+        d0, d1 = bands[D0, q, rows], bands[D1, q, rows]
+        for i in range(last + 1 - first):
+            eff[i] = s0[i] + speed * s1[i] + v2 * s2[i] + accel * s3[i]
+            damp[i] = d0[i] + speed * d1[i]
 
 
 @jit
@@ -116,13 +129,13 @@ def refresh_elements(rail, c_v, first, last):
         rail.parts[0, e] = rail.beam[0] + rail.found[0, e] + c_v * rail.found[1, e]
         rail.parts[1, e] = rail.beam[1] - rail.found[2, e]
         rail.parts[2, e] = rail.found[1, e]
-    lo, hi = 2 * first, min(2 * last + 3, rail.u.shape[0] - 1)
+    lo, hi = 2 * first, min(2 * last + 3, rail.free.shape[0] - 1)
     assemble_rows(rail.bands[S0], rail.parts[0], rail.free, lo, hi)
     assemble_rows(rail.bands[S1], rail.parts[1], rail.free, lo, hi)
     assemble_rows(rail.bands[D0], rail.parts[2], rail.free, lo, hi)
     for i in range(lo, hi + 1):
         if rail.free[i] == 0.0:
-            rail.bands[S0, i, HALF] = 1.0          # clamped DOF: identity row
+            rail.bands[S0, HALF, i] = 1.0          # clamped DOF: identity row
     return lo, hi
 
 
@@ -134,7 +147,7 @@ def move_foundation(rail, par, position, speed, accel):
     elements = rail.parts.shape[1]
     for j in range(old.shape[0]):
         rail.rel[j] = (rail.points[j] - position - par[P_REAR]) / par[P_LENGTH]
-    first = rail.u.shape[0]
+    first = rail.free.shape[0]
     for j in range(old.shape[0]):
         lo, hi = swept_elements(old[j], rail.rel[j], elements)
         if lo <= hi:
@@ -147,23 +160,25 @@ def move_foundation(rail, par, position, speed, accel):
 @jit
 def rail_step(rail, par, position, speed, accel, kinematics_changed):
     """The rail part of a step: matrices at the new state, factors and unit responses where
-    they changed, and the free response ``u_free`` in ``rail.u``. Returns the column of a
+    they changed, and the free response ``u_free`` in ``rail.solutions[0]``. Returns the column of a
     zero pivot, or -1."""
-    n = rail.u.shape[0]
+    n, sol = rail.pq.shape[0] // 2, rail.solutions
     first = move_foundation(rail, par, position, speed, accel)
     if kinematics_changed:
         combine(rail.bands, speed, accel, 0, n - 1)
         first = 0
-    if first < n:
-        bad = factor_from(rail.bands[EFF], rail.lu, rail.inv, first)
-        if bad >= 0:
-            return bad
-        unit_responses(rail.lu, rail.inv, rail.contact_dofs, rail.responses, rail.compliance)
-    rail.u[:] = 0.0
-    matvec_add(rail.bands[MASS], rail.pq[:n], par[P_MASS_SCALE], rail.u)
-    matvec_add(rail.bands[DAMP], rail.pq[n:], par[P_DAMPING_SCALE], rail.u)
-    solve_in_place(rail.lu, rail.inv, rail.u, 0)
-    return -1
+    sol[0] = 0.0
+    matvec_add(rail.bands[MASS], rail.pq[:n], par[P_MASS_SCALE], sol[0])
+    matvec_add(rail.bands[DAMP], rail.pq[n:], par[P_DAMPING_SCALE], sol[0])
+    if first == n:
+        solve_many(rail.lu, rail.inv, sol[:1])
+        return -1
+    bad = factor_from(rail.bands[EFF], rail.lu, rail.inv, first)
+    if bad < 0:
+        set_unit_loads(rail.contact_dofs, sol[1:])
+        solve_many(rail.lu, rail.inv, sol)
+        compliance_of(rail.contact_dofs, sol[1:], rail.compliance)
+    return bad
 
 
 @jit
@@ -183,7 +198,7 @@ def _wheel_contact(rail, vehicle, par, irregularity):
     z = vehicle.step_map @ vehicle.history
     wheel_free = z[6] + vehicle.wheel[0]
     c, h_w = rail.contact_dofs[0], vehicle.wheel[1]
-    delta_free = wheel_free - rail.u[c] + irregularity
+    delta_free = wheel_free - rail.solutions[0, c] + irregularity
     compliance = rail.compliance[0, 0] - h_w
     if par[P_LAW] == LAW_LINEAR:
         force, delta = _linear(delta_free, compliance, par[P_LINEAR])
@@ -198,9 +213,10 @@ def _wheel_contact(rail, vehicle, par, irregularity):
 def _update_history(u, pq):
     """Scaled Newmark history ``Q' = u - Q``, ``P' = Q' - P`` (see :mod:`.newmark`)."""
     n = u.shape[0]
+    p, q = pq[:n], pq[n:]
     for i in range(n):
-        pq[n + i] = u[i] - pq[n + i]
-        pq[i] = pq[n + i] - pq[i]
+        q[i] = u[i] - q[i]
+        p[i] = q[i] - p[i]
 
 
 @jit
@@ -225,13 +241,14 @@ def advance(rail, vehicle, par, state, out, n_steps):
         else:
             force, delta, wheel = _wheel_contact(rail, vehicle, par, irregularity)
         forces[0] = force
-        superpose(rail.u, rail.responses, forces)
-        _update_history(rail.u, rail.pq)
+        u = rail.solutions[0]
+        superpose(u, rail.solutions[1:], forces)
+        _update_history(u, rail.pq)
         state[T_POSITION], state[T_TIME] = position, state[T_TIME] + dt
         state[T_FORCE], state[T_DELTA] = force, delta
         in_contact = par[P_LAW] == LAW_MOVING_FORCE or delta > 0.0
         record = (state[T_TIME], position, speed, force, delta, irregularity,
-                  1.0 if in_contact else 0.0, rail.u[rail.contact_dofs[0]], wheel)
+                  1.0 if in_contact else 0.0, u[rail.contact_dofs[0]], wheel)
         for row in range(OUT_ROWS):
             out[row, k] = record[row]
     return n_steps, -1
