@@ -1,23 +1,170 @@
-"""Railhead irregularity: a sine ramped in from zero.
+"""Railhead irregularity: a ramped sine (the paper's), a random profile from a standard
+spectrum, or none; and a local cosine dip added to any of them (docs/THEORY.md §5).
 
-Height positive upward (a positive value presses the wheel harder):
-``y_t(x) = -a [1 - exp(-(x/x_c)^3)] sin(2 pi x / lambda)`` with ``x`` the contact position
-measured from the start of travel; the profile dips first.
+Height positive upward (a positive value presses the wheel harder), ``x`` the position along
+the track measured from where the leading wheel starts (trailing wheels start at x < 0):
+
+* ``sine``: ``y(x) = -a sin(2 pi x / lambda)``, the profile dips first;
+* ``spectrum``: ``y(x) = sum_k A_k cos(Omega_k x + phi_k)`` with ``A_k = sqrt(2 S(Omega_k)
+  dOmega)``: ``S`` is the ONE-SIDED density in m^2/(rad/m) of :data:`SPECTRA`, so the variance
+  of the profile is ``int S dOmega`` over the band ``2 pi / lambda_max <= Omega <= 2 pi /
+  lambda_min``. The band is cut into ``N`` equal bins of width ``dOmega``, one term at the
+  centre of each with a phase drawn from ``numpy.random.default_rng(seed)``: a realisation is
+  a deterministic function of its settings. Equal spacing makes the sum a polynomial in
+  ``exp(i dOmega x)``, evaluated by Horner's rule (a few flops per term instead of a cosine),
+  and makes the profile repeat after ``2 pi / dOmega``; :func:`term_count` chooses ``N`` so
+  that this period is longer than the track the run covers (:data:`ENDLESS_PERIOD` for an
+  endless run);
+* the ramp ``1 - exp(-(x/x_c)^3)`` multiplies either kind (``x_c = 0`` switches it off) and
+  the height is zero for ``x <= 0``;
+* the dip ``-(d/2)(1 - cos(2 pi (x - x_d)/L_d))`` for ``x_d <= x <= x_d + L_d`` is added last,
+  not ramped (a weld or joint defect where it is).
+
+:func:`railhead` is the one evaluation, compiled by the kernel and called in a compiled loop by
+:func:`railhead_heights`, so the study, the nodes and the profile command see the same numbers.
 """
 from __future__ import annotations
 
 import math
+from typing import Callable, Mapping
 
 import numpy as np
 
+from ._jit import jit
 
-def height(x, amplitude: float, wavelength: float, ramp_length: float):
-    """Irregularity height (m, up positive) at contact positions ``x`` (m); array or scalar."""
-    x = np.asarray(x, dtype=float)
-    ramp = -np.expm1(-(x / ramp_length) ** 3)  # 1 - exp(-(x/x_c)^3), accurate near x = 0
-    return -amplitude * ramp * np.sin(2.0 * np.pi * x / wavelength)
+#: Entries of the ``spec`` vector of :func:`railhead`.
+(I_KIND, I_AMPLITUDE, I_WAVELENGTH, I_RAMP, I_DIP_DEPTH, I_DIP_LENGTH, I_DIP_POSITION,
+ I_OMEGA0, I_DOMEGA, N_SPEC) = range(10)
+#: Track length (m) over which a random profile of an endless run (no run distance) is unique.
+ENDLESS_PERIOD = 5000.0
+KIND_NONE, KIND_SINE, KIND_SPECTRUM = 0.0, 1.0, 2.0
+KINDS = {'none': KIND_NONE, 'sine': KIND_SINE, 'spectrum': KIND_SPECTRUM}
+
+#: FRA (US Federal Railroad Administration) vertical profile classes: A_v in cm^2 rad/m.
+FRA_CUTOFF = 0.8245            # Omega_c, rad/m
+FRA_ROUGHNESS = {1: 1.2107, 2: 1.0181, 3: 0.6816, 4: 0.5376, 5: 0.2095, 6: 0.0339}
+#: German high-speed spectra: Omega_c, Omega_r in rad/m, A_v in m rad.
+GERMAN_CUTOFF, GERMAN_LOW_CUTOFF = 0.8246, 0.0206
+GERMAN_ROUGHNESS = {'low': 4.032e-7, 'high': 1.080e-6}
+
+
+def fra_density(track_class: int) -> Callable[[np.ndarray], np.ndarray]:
+    """One-sided S(Omega) (m^2/(rad/m)) of FRA class 1..6: 0.25 A_v Oc^2 / (O^2 (O^2 + Oc^2))."""
+    roughness = FRA_ROUGHNESS[track_class] * 1e-4            # cm^2 -> m^2
+    oc2 = FRA_CUTOFF ** 2
+
+    def density(omega):
+        o2 = np.asarray(omega, dtype=float) ** 2
+        return 0.25 * roughness * oc2 / (o2 * (o2 + oc2))
+    return density
+
+
+def german_density(level: str) -> Callable[[np.ndarray], np.ndarray]:
+    """One-sided S(Omega) (m^2/(rad/m)): A_v Oc^2 / ((O^2 + Or^2)(O^2 + Oc^2))."""
+    roughness, oc2, or2 = GERMAN_ROUGHNESS[level], GERMAN_CUTOFF ** 2, GERMAN_LOW_CUTOFF ** 2
+
+    def density(omega):
+        o2 = np.asarray(omega, dtype=float) ** 2
+        return roughness * oc2 / ((o2 + or2) * (o2 + oc2))
+    return density
+
+
+#: The spectra by the names of ``irregularity.spectrum``.
+SPECTRA: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    **{f'fra{c}': fra_density(c) for c in FRA_ROUGHNESS},
+    'german_low': german_density('low'),
+    'german_high': german_density('high'),
+}
+
+
+def band(min_wavelength: float, max_wavelength: float) -> tuple[float, float]:
+    """The band ``(Omega_min, Omega_max)`` in rad/m of a wavelength range (m)."""
+    return 2.0 * math.pi / max_wavelength, 2.0 * math.pi / min_wavelength
+
+
+def term_count(min_wavelength: float, max_wavelength: float, track_length: float) -> int:
+    """Terms of a realisation: bins no wider than Omega_min / 16 (the longest waves resolved),
+    at least 256, and enough that the profile's period ``2 pi / dOmega`` exceeds
+    ``track_length`` (m)."""
+    lo, hi = band(min_wavelength, max_wavelength)
+    return max(256, math.ceil(16.0 * (hi - lo) / lo), math.ceil((hi - lo) * track_length / (2 * math.pi)) + 1)
+
+
+def realisation_terms(spectrum: str, seed: int, min_wavelength: float, max_wavelength: float,
+                      track_length: float) -> tuple[float, float, np.ndarray]:
+    """``(Omega_0, dOmega, c)``: the first bin centre and the bin width (rad/m), and the
+    ``(2, N)`` real and imaginary parts of ``c_k = A_k exp(i phi_k)`` (m)."""
+    density = SPECTRA[spectrum]
+    lo, hi = band(min_wavelength, max_wavelength)
+    n = term_count(min_wavelength, max_wavelength, track_length)
+    width = (hi - lo) / n
+    phases = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, n)
+    omega = lo + (np.arange(n) + 0.5) * width
+    coef = np.sqrt(2.0 * density(omega) * width) * np.exp(1j * phases)
+    return lo + 0.5 * width, width, np.ascontiguousarray([coef.real, coef.imag])
+
+
+def railhead_from_config(cfg: Mapping) -> tuple[np.ndarray, np.ndarray]:
+    """``(spec, terms)`` of :func:`railhead` for a validated configuration."""
+    kind = cfg.get('irregularity.kind', 'sine')
+    spec = np.zeros(N_SPEC)
+    spec[I_KIND] = KINDS[kind]
+    spec[I_AMPLITUDE] = cfg['irregularity.amplitude']
+    spec[I_WAVELENGTH] = cfg['irregularity.wavelength']
+    spec[I_RAMP] = cfg['irregularity.ramp_length']
+    spec[I_DIP_DEPTH] = cfg.get('irregularity.dip_depth', 0.0)
+    spec[I_DIP_LENGTH] = cfg.get('irregularity.dip_length', 1.0)
+    spec[I_DIP_POSITION] = cfg.get('irregularity.dip_position', 0.0)
+    terms = np.zeros((2, 0))
+    if kind == 'spectrum':
+        distance = cfg['solver.distance']
+        track = distance + cfg['mesh.length'] if distance > 0 else ENDLESS_PERIOD
+        spec[I_OMEGA0], spec[I_DOMEGA], terms = realisation_terms(
+            cfg['irregularity.spectrum'], int(cfg['irregularity.seed']),
+            cfg['irregularity.min_wavelength'], cfg['irregularity.max_wavelength'], track)
+    return spec, terms
+
+
+def _trigonometric_sum(x: float, omega0: float, step: float, terms: np.ndarray) -> float:
+    """``Re[exp(i Omega_0 x) sum_k c_k exp(i k dOmega x)]`` by Horner's rule."""
+    z = complex(math.cos(step * x), math.sin(step * x))
+    acc = 0j
+    for k in range(terms.shape[1] - 1, -1, -1):
+        acc = acc * z + complex(terms[0, k], terms[1, k])
+    return (acc * complex(math.cos(omega0 * x), math.sin(omega0 * x))).real
+
+
+def railhead(x: float, spec: np.ndarray, terms: np.ndarray) -> float:
+    """Railhead height (m, up +) at track position ``x`` (m); see the module docstring."""
+    height = 0.0
+    if x > 0.0:
+        kind = spec[I_KIND]
+        # 1 - exp(-(x/x_c)^3), accurate near x = 0; multiplied in the order of height_at
+        ramp = -math.expm1(-(x / spec[I_RAMP]) ** 3) if spec[I_RAMP] > 0.0 else 1.0
+        if kind == KIND_SINE:
+            height = -spec[I_AMPLITUDE] * ramp * math.sin(2.0 * math.pi * x / spec[I_WAVELENGTH])
+        elif kind == KIND_SPECTRUM:
+            height = ramp * _trigonometric_sum(x, spec[I_OMEGA0], spec[I_DOMEGA], terms)
+    start, length = spec[I_DIP_POSITION], spec[I_DIP_LENGTH]
+    if spec[I_DIP_DEPTH] != 0.0 and start <= x <= start + length:
+        height -= 0.5 * spec[I_DIP_DEPTH] * (1.0 - math.cos(2.0 * math.pi * (x - start) / length))
+    return height
+
+
+_trigonometric_sum = jit(_trigonometric_sum)
+railhead_compiled = jit(railhead)
+
+
+@jit
+def railhead_heights(x, spec, terms):
+    """:func:`railhead` at every position of the array ``x``."""
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        out[i] = railhead_compiled(x[i], spec, terms)
+    return out
 
 
 def height_at(x: float, amplitude: float, wavelength: float, ramp_length: float) -> float:
-    """Scalar :func:`height` without numpy overhead (used once per time step)."""
+    """The paper's ramped sine at contact position ``x`` (m): ``-a [1 - exp(-(x/x_c)^3)]
+    sin(2 pi x / lambda)``."""
     return -amplitude * -math.expm1(-(x / ramp_length) ** 3) * math.sin(2.0 * math.pi * x / wavelength)
