@@ -15,18 +15,24 @@ from rail_mem_sim_msgs.msg import ContactState  # noqa: E402
 from test_bag_io import CS, contact  # noqa: E402
 
 
-def test_replay_keeps_order_timing_and_clock(tmp_path):
-    writer = bags.BagWriter(tmp_path / 'bag')
-    writer.add_topic('/contact/state', CS, [bags.make_qos()])
-    writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock', [bags.make_qos()])
+def write_contact_and_clock(path, ticks, period_ns, **qos):
+    """A bag of ``ticks`` contact/state messages (first_step 10 * tick) and as many /clock ones
+    (sec = tick), ``period_ns`` apart."""
+    writer = bags.BagWriter(path)
+    writer.add_topic('/contact/state', CS, [bags.make_qos(**qos)])
+    writer.add_topic('/clock', 'rosgraph_msgs/msg/Clock', [bags.make_qos(**qos)])
     store = bags.typestore()
-    for tick in range(40):    # 40 ticks, 25 ms apart: about 1 s of recording
-        stamp = 10**9 + tick * 25_000_000
+    for tick in range(ticks):
+        stamp = 10**9 + tick * period_ns
         writer.write('/contact/state', stamp, contact(tick))
         clock = store.types['rosgraph_msgs/msg/Clock'](
             clock=store.types['builtin_interfaces/msg/Time'](sec=tick, nanosec=0))
         writer.write('/clock', stamp, store.serialize_cdr(clock, 'rosgraph_msgs/msg/Clock'))
     writer.close()
+
+
+def test_replay_keeps_order_timing_and_clock(tmp_path):
+    write_contact_and_clock(tmp_path / 'bag', 40, 25_000_000)    # about 1 s of recording
     rclpy.init()
     try:
         node = rclpy.create_node('replay_test_listener')
