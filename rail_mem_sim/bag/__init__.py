@@ -30,7 +30,7 @@ The workflow, one import for users:
 ...     [(m.topic, m.msg.data) for m in reader.messages()]
 [('/chatter', 'hi')]
 """
-from rail_mem_sim.bag._errors import BagError, BagExistsError
+from rail_mem_sim.bag._errors import BagError, BagExistsError, BagWriteError
 from rail_mem_sim.bag._qos import make_qos
 from rail_mem_sim.bag._reader import BagMessage, BagReader
 from rail_mem_sim.bag._recover import RecoveryReport, recover
@@ -38,5 +38,5 @@ from rail_mem_sim.bag._types import custom_definitions, message_definition, type
 from rail_mem_sim.bag._writer import DEFAULT_CHUNK_BYTES, BagWriter, write_metadata
 
 __all__ = ['DEFAULT_CHUNK_BYTES', 'BagError', 'BagExistsError', 'BagMessage', 'BagReader',
-           'BagWriter', 'RecoveryReport', 'custom_definitions', 'make_qos', 'message_definition',
+           'BagWriteError', 'BagWriter', 'RecoveryReport', 'custom_definitions', 'make_qos', 'message_definition',
            'recover', 'typestore', 'write_metadata']

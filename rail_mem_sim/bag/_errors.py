@@ -1,6 +1,10 @@
 """The errors of the bag package: each message says which bag and why."""
 from __future__ import annotations
 
+import errno
+import os
+from pathlib import Path
+
 
 class BagError(Exception):
     """A bag cannot be written or read; the message says which bag and why."""
@@ -8,3 +12,32 @@ class BagError(Exception):
 
 class BagExistsError(BagError, FileExistsError):
     """The bag path exists already: the writer never overwrites a recording."""
+
+
+class BagWriteError(BagError):
+    """Writing a bag failed (a full disk above all); the bag was closed with what is on disk.
+
+    ``path`` is the bag, ``file`` the file being written, ``cause`` the ``OSError``; ``closed``
+    tells whether the bag could be closed (``metadata.yaml`` valid) and ``held`` how many
+    messages it then holds.
+    """
+
+    def __init__(self, path: Path, file: Path, cause: OSError, closed: bool, held: int) -> None:
+        self.path, self.file, self.cause, self.closed, self.held = path, file, cause, closed, held
+        reason = os.strerror(cause.errno) if cause.errno else str(cause)
+        full = cause.errno in (errno.ENOSPC, errno.EDQUOT)
+        where = f'the filesystem of {file} (mounted at {mount_point(file)}) is full' if full \
+            else f'writing {file} failed: {reason}'
+        state = (f'the bag is closed and holds the {held} messages written before'
+                 if closed else 'the bag could not be closed')
+        super().__init__(
+            f'stopped recording: {where}; {state}; free space there, or write a repaired copy '
+            f'elsewhere with `rail-mem-analyze recover {path} --out DIR`')
+
+
+def mount_point(path: Path) -> Path:
+    """The mount point of the filesystem that holds ``path`` (the part that is full)."""
+    path = Path(os.path.abspath(path))
+    while not os.path.ismount(path) and path.parent != path:
+        path = path.parent
+    return path

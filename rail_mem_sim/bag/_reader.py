@@ -10,7 +10,8 @@ from rosbags.interfaces import Qos
 from rosbags.typesys import Stores, get_typestore
 
 from rail_mem_sim.bag._errors import BagError
-from rail_mem_sim.bag._scan import ScanResult, check_bag_dir, mcap_is_complete, scan_mcap, staged_files
+from rail_mem_sim.bag._scan import (ScanResult, check_bag_dir, check_encoding, check_mcap_files,
+                                    mcap_is_complete, read_metadata, scan_mcap, staged_files)
 from rail_mem_sim.bag._types import schema_store
 
 #: ``(topic, msgtype, log time ns, CDR bytes)``: a message as stored.
@@ -37,6 +38,7 @@ class BagReader:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
+        self._reader: AnyReader | None = None
         check_bag_dir(self.path)
         self.warnings: list[str] = []
         files = staged_files(self.path)
@@ -44,6 +46,9 @@ class BagReader:
         if not files and not has_metadata:
             raise BagError(f'{self.path} holds neither metadata.yaml nor an .mcap file: '
                            f'not a rosbag2 bag')
+        check_mcap_files(files)
+        if has_metadata:
+            read_metadata(self.path)
         self.complete = has_metadata and all(
             f.parent == self.path and mcap_is_complete(f) for f in files)
         self._reader: AnyReader | None = None
@@ -59,8 +64,14 @@ class BagReader:
         try:
             self._reader = AnyReader([self.path])
             self._reader.open()
-        except (AnyReaderError, OSError, KeyError, ValueError) as err:
+        except (AnyReaderError, OSError, KeyError, ValueError, TypeError) as err:
             raise BagError(f'{self.path}: cannot read the bag: {err}') from None
+        try:
+            for conn in self._reader.connections:
+                check_encoding(self.path, conn.topic, conn.ext.serialization_format)
+        except BagError:
+            self.close()
+            raise
         self._store = self._reader.typestore
         self._qos = {c.topic: list(c.ext.offered_qos_profiles) for c in self._reader.connections}
 
@@ -80,9 +91,11 @@ class BagReader:
             for kind, rec in scan_mcap(file, scan):
                 if kind == 'schema':
                     schemas[rec.id] = rec
-                    schema_store(rec.data.decode('utf-8'), rec.name, self._store)
                 elif kind == 'channel':
-                    channels[rec.id] = (rec.topic, schemas[rec.schema_id].name)
+                    schema = schemas[rec.schema_id]
+                    if schema.name not in self._store.fielddefs:
+                        schema_store(schema.data.decode('utf-8'), schema.name, self._store)
+                    channels[rec.id] = (rec.topic, schema.name)
                 elif rec.channel_id in channels:
                     self._salvaged.append((*channels[rec.channel_id], rec.log_time, rec.data))
             if not scan.complete:
@@ -92,7 +105,8 @@ class BagReader:
         if not (self.path / 'metadata.yaml').exists():
             self.warnings.append(f'{self.path}/metadata.yaml is missing')
         self.warnings.append(f'read {len(self._salvaged)} messages from the unfinished bag; '
-                             f'`rail-mem-analyze recover {self.path}` repairs it in place')
+                             f'`rail-mem-analyze recover {self.path}` repairs it in place (add --out DIR to '
+                             f'write the repaired bag elsewhere)')
         self._salvaged.sort(key=lambda m: m[2])
         self._qos = {topic: [] for topic, _, _, _ in self._salvaged}
 
@@ -130,6 +144,10 @@ class BagReader:
         if self._reader is not None:
             self._reader.close()
             self._reader = None
+
+    def __del__(self) -> None:
+        # Callers that do not close still release the files when the reader goes away.
+        self.close()
 
     def __enter__(self) -> BagReader:
         return self

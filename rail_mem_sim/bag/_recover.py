@@ -2,19 +2,20 @@
 from __future__ import annotations
 
 import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
-import yaml
 from mcap.records import Schema as McapSchema
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from rail_mem_sim.bag._errors import BagError
+from rail_mem_sim.bag._errors import BagError, BagExistsError
 from rail_mem_sim.bag._qos import channel_qos
-from rail_mem_sim.bag._scan import ScanResult, check_bag_dir, mcap_is_complete, scan_mcap, staged_files
+from rail_mem_sim.bag._scan import (ScanResult, check_bag_dir, check_mcap_files, mcap_is_complete,
+                                    read_metadata, scan_mcap, staged_files)
 from rail_mem_sim.bag._types import schema_store
-from rail_mem_sim.bag._writer import BAG_VERSION, write_metadata
+from rail_mem_sim.bag._writer import BAG_VERSION, RESERVE_NAME, write_metadata
 
 
 @dataclass
@@ -40,40 +41,62 @@ class RecoveryReport:
         return head + topics + ''.join(f'\n  note: {n}' for n in self.notes)
 
 
-def recover(path: str | Path) -> RecoveryReport:
-    """Make an unfinished bag (writer killed) complete again, in place.
+def recover(path: str | Path, out: str | Path | None = None) -> RecoveryReport:
+    """Make an unfinished bag (writer killed, disk full) complete again.
 
     Every unfinished MCAP file is rewritten from its complete chunks into a properly closed
-    file (the original is kept as ``NAME.mcap.unfinished``) and ``metadata.yaml`` is written
-    for all files. Messages of a chunk that was being written when the writer died are lost.
+    file and ``metadata.yaml`` is written for all files. Messages of a chunk that was being
+    written when the writer died are lost. In place (``out`` None) the original of a repaired
+    file is kept as ``NAME.mcap.unfinished``; with ``out`` the repaired bag is written into that
+    new directory and the original bag is left as it is (the way out when its disk is full).
+    Nothing is changed before every file was found to be MCAP; no staging folder survives.
     """
     path = Path(path)
     check_bag_dir(path)
-    report = RecoveryReport(path)
     files = staged_files(path)
     if not files:
         raise BagError(f'{path} holds no MCAP file: it is not a recording of rail_mem_sim')
-    names = []
-    for file in files:
-        if mcap_is_complete(file):
-            if file.parent != path:
-                file.replace(path / file.name)
-                shutil.rmtree(file.parent, ignore_errors=True)
-            names.append(file.name)
-            continue
-        recovered, note = _rewrite(file, path)
-        report.repaired.append(file.name)
-        report.recovered_messages += recovered
-        report.notes.append(note)
-        names.append(file.name)
-    if report.repaired or not (path / 'metadata.yaml').exists():
-        info = write_metadata(path, _ordered(names))
-    else:
-        info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    check_mcap_files(files)
+    if (path / 'metadata.yaml').exists():
+        read_metadata(path)
+    target = path if out is None else Path(out)
+    if out is not None:
+        if target.exists() or target.is_symlink():
+            raise BagExistsError(f'{target} exists already: recover --out writes a new directory')
+        target.mkdir(parents=True)
+    report = RecoveryReport(target)
+    if out is None:             # a killed writer leaves its space reserve behind
+        (path / RESERVE_NAME).unlink(missing_ok=True)
+    try:
+        names = [_recover_file(file, target, report) for file in files]
+        if report.repaired or out is not None or not (path / 'metadata.yaml').exists():
+            info = write_metadata(target, _ordered(names))
+        else:
+            info = read_metadata(path)
+    except BaseException:
+        if out is not None:
+            shutil.rmtree(target, ignore_errors=True)
+        raise
     report.total_messages = info['message_count']
     for t in info['topics_with_message_count']:
         report.per_topic[t['topic_metadata']['name']] = t['message_count']
     return report
+
+
+def _recover_file(file: Path, target: Path, report: RecoveryReport) -> str:
+    """Put one file of the bag, complete or rewritten, into ``target``; its name there."""
+    in_place = file.parent in (target, target / file.stem)
+    if not mcap_is_complete(file):
+        recovered, note = _rewrite(file, target, in_place)
+        report.repaired.append(file.name)
+        report.recovered_messages += recovered
+        report.notes.append(note)
+    elif not in_place:
+        shutil.copyfile(file, target / file.name)
+    elif file.parent != target:
+        file.replace(target / file.name)
+        shutil.rmtree(file.parent, ignore_errors=True)
+    return file.name
 
 
 def _ordered(names: Iterable[str]) -> list[str]:
@@ -84,31 +107,38 @@ def _ordered(names: Iterable[str]) -> list[str]:
     return sorted(set(names), key=index)
 
 
-def _rewrite(file: Path, bag: Path) -> tuple[int, str]:
-    """Rewrite an unfinished file's complete chunks as a closed file ``bag/NAME.mcap``."""
+def _rewrite(file: Path, target: Path, in_place: bool) -> tuple[int, str]:
+    """Rewrite an unfinished file's complete chunks as a closed file ``target/NAME.mcap``."""
     scan = ScanResult(file, complete=False)
-    staging = bag / f'.recover-{file.stem}'
-    shutil.rmtree(staging, ignore_errors=True)
-    schemas: dict[int, McapSchema] = {}
-    conns: dict[int, Any] = {}
-    with Writer(staging, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP) as writer:
-        for kind, rec in scan_mcap(file, scan):
-            if kind == 'schema':
-                schemas[rec.id] = rec
-            elif kind == 'channel':
-                schema = schemas[rec.schema_id]
-                text = schema.data.decode('utf-8')
-                conns[rec.id] = writer.add_connection(
-                    rec.topic, schema.name, msgdef=text,
-                    rihs01=schema_store(text, schema.name).hash_rihs01(schema.name),
-                    serialization_format=rec.message_encoding, offered_qos_profiles=channel_qos(rec))
-            elif rec.channel_id in conns:
-                writer.write(conns[rec.channel_id], rec.log_time, rec.data)
-    file.replace(bag / (file.name + '.unfinished'))
-    (staging / f'{staging.name}.mcap').replace(bag / file.name)
-    shutil.rmtree(staging)
-    if file.parent != bag:
-        shutil.rmtree(file.parent, ignore_errors=True)
+    staging = Path(tempfile.mkdtemp(prefix=f'.recover-{file.stem}-', dir=target))
+    try:
+        writer_path = staging / file.stem
+        with Writer(writer_path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP) as writer:
+            _copy_chunks(file, scan, writer)
+        if in_place:
+            file.replace(target / (file.name + '.unfinished'))
+        (writer_path / file.name).replace(target / file.name)
+        if in_place and file.parent != target:
+            shutil.rmtree(file.parent, ignore_errors=True)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     note = (f'{file.name}: {scan.messages} messages in complete chunks; the scan stopped at '
             f'the unfinished tail ({scan.stop_reason or "end of file"})')
     return scan.messages, note
+
+
+def _copy_chunks(file: Path, scan: ScanResult, writer: Writer) -> None:
+    schemas: dict[int, McapSchema] = {}
+    conns: dict[int, Any] = {}
+    for kind, rec in scan_mcap(file, scan):
+        if kind == 'schema':
+            schemas[rec.id] = rec
+        elif kind == 'channel':
+            schema = schemas[rec.schema_id]
+            text = schema.data.decode('utf-8')
+            conns[rec.id] = writer.add_connection(
+                rec.topic, schema.name, msgdef=text,
+                rihs01=schema_store(text, schema.name).hash_rihs01(schema.name),
+                serialization_format=rec.message_encoding, offered_qos_profiles=channel_qos(rec))
+        elif rec.channel_id in conns:
+            writer.write(conns[rec.channel_id], rec.log_time, rec.data)

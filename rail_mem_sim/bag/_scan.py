@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator
 
+import yaml
 from mcap.exceptions import McapError
 from mcap.records import Channel as McapChannel
 from mcap.records import Message as McapMessage
@@ -32,9 +33,50 @@ def check_bag_dir(path: Path) -> None:
     """Raise :class:`BagError` unless ``path`` is a directory (a rosbag2 bag)."""
     if not path.exists():
         raise BagError(f'{path}: no such bag')
-    if not path.is_dir():
-        raise BagError(f'{path} is not a bag directory (a rosbag2 bag is a directory holding '
-                       f'metadata.yaml and .mcap files)')
+    if path.is_dir():
+        return
+    if starts_with_magic(path):
+        raise BagError(f'{path} is an MCAP file, not a bag directory: give the directory that '
+                       f'holds it and metadata.yaml')
+    raise BagError(f'{path} is not an MCAP file and not a bag directory (a rosbag2 bag is a '
+                   f'directory holding metadata.yaml and .mcap files)')
+
+
+def starts_with_magic(path: Path) -> bool:
+    """True when the file starts with the MCAP magic bytes."""
+    with path.open('rb') as fh:
+        return fh.read(len(MCAP_MAGIC)) == MCAP_MAGIC
+
+
+def check_mcap_files(files: list[Path]) -> None:
+    """Raise :class:`BagError` naming the first file that is not MCAP at all, or whose first
+    topic is not a ROS 2 one (CDR messages, ros2msg schema)."""
+    for file in files:
+        if not starts_with_magic(file):
+            raise BagError(f'{file} is not an MCAP file (it does not start with the MCAP magic '
+                           f'bytes): not a rosbag2 recording')
+        for kind, _ in scan_mcap(file, ScanResult(file, complete=False)):
+            if kind == 'channel':
+                break
+
+
+def read_metadata(path: Path) -> dict[str, Any]:
+    """The ``rosbag2_bagfile_information`` mapping of ``path/metadata.yaml``, checked."""
+    meta = path / 'metadata.yaml'
+    try:
+        document = yaml.safe_load(meta.read_bytes().decode('utf-8'))
+    except UnicodeDecodeError:
+        raise BagError(f'{meta} is not UTF-8 text: not a rosbag2 metadata file') from None
+    except yaml.YAMLError as err:
+        where = getattr(err, 'problem_mark', None)
+        raise BagError(f'{meta} is not valid YAML'
+                       + (f' (line {where.line + 1})' if where else '')) from None
+    info = document.get('rosbag2_bagfile_information') if isinstance(document, dict) else None
+    if not isinstance(info, dict):
+        raise BagError(f'{meta} holds no rosbag2_bagfile_information mapping: not a rosbag2 '
+                       f'metadata file (delete it and run `rail-mem-analyze recover` to rebuild '
+                       f'it from the MCAP files)')
+    return info
 
 
 def staged_files(path: Path) -> list[Path]:
@@ -64,15 +106,29 @@ def scan_mcap(path: Path, result: ScanResult) -> Iterator[tuple[str, Any]]:
     Stops quietly at a truncated or damaged record (a killed writer leaves one at the end);
     ``result`` then says how far it got and why.
     """
+    schemas: dict[int, McapSchema] = {}
     with path.open('rb') as fh:
         try:
             for record in StreamReader(fh, record_size_limit=1 << 30).records:
                 if isinstance(record, McapSchema):
+                    schemas[record.id] = record
                     yield 'schema', record
                 elif isinstance(record, McapChannel):
+                    check_encoding(path, record.topic, record.message_encoding)
+                    schema = schemas.get(record.schema_id)
+                    if schema is None or schema.encoding != 'ros2msg':
+                        raise BagError(f'{path}: the type of {record.topic} has no ros2msg '
+                                       f'schema: not a ROS 2 recording of rail_mem_sim')
                     yield 'channel', record
                 elif isinstance(record, McapMessage):
                     result.messages += 1
                     yield 'message', record
         except (McapError, EOFError, struct.error, ValueError, UnicodeDecodeError) as err:
             result.stop_reason = f'{type(err).__name__}: {err}' if str(err) else type(err).__name__
+
+
+def check_encoding(path: Path, topic: str, encoding: str) -> None:
+    """Raise :class:`BagError` unless a topic's messages are CDR (ROS 2 serialisation)."""
+    if encoding != 'cdr':
+        raise BagError(f'{path}: messages on {topic} are {encoding or "unnamed"}-encoded, not CDR: '
+                       f'a foreign bag, not a ROS 2 recording of rail_mem_sim')

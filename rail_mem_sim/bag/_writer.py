@@ -1,8 +1,13 @@
 """Writing: :class:`BagWriter` (splits, chunk flushes) and ``metadata.yaml`` from the MCAP files."""
 from __future__ import annotations
 
+import errno
+import os
 import shutil
+from collections import defaultdict
+from contextlib import suppress
 from dataclasses import dataclass
+from io import BytesIO
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -10,20 +15,56 @@ import yaml
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.metadata import dump_qos_v9
-from rosbags.rosbag2.storage_mcap import McapReader
+from rosbags.rosbag2.storage_mcap import McapReader, PendingChunk
 
-from rail_mem_sim.bag._errors import BagError, BagExistsError
+from rail_mem_sim.bag._errors import BagError, BagExistsError, BagWriteError
 from rail_mem_sim.bag._types import message_definition, schema_store
 
 BAG_VERSION = 9
 #: Pending-chunk size (bytes) at which a write closes the chunk and flushes it to disk.
 DEFAULT_CHUNK_BYTES = 256 * 1024
+#: Space kept free beside the bag (a file of zeros) so that a full disk still leaves room to
+#: close the bag: the MCAP summary and metadata.yaml. It grows with the chunks of the split.
+RESERVE_BYTES = 128 * 1024
+RESERVE_BYTES_PER_CHUNK = 256
+RESERVE_NAME = '.space-reserve'
 
 
 @dataclass
 class _Topic:
     msgtype: str
     qos: list[Qos]
+
+
+@dataclass
+class _Durable:
+    """The state of an open split as it was at its last flush (all of it on disk)."""
+
+    offset: int
+    chunks: int
+    channel_stats: dict[int, int]
+    start: int
+    end: int
+    counts: dict[int, int]
+    min_timestamp: int
+    max_timestamp: int
+
+    @classmethod
+    def take(cls, writer: Writer) -> _Durable:
+        s = writer.storage
+        return cls(s.bio.tell(), len(s.chunks), dict(s.channel_stats), s.message_start_time,
+                   s.message_end_time, dict(writer.counts), writer.min_timestamp,
+                   writer.max_timestamp)
+
+    def restore(self, writer: Writer) -> None:
+        """Roll rosbags' writer back to this state, so that closing it indexes only this."""
+        s = writer.storage
+        del s.chunks[self.chunks:]
+        s.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(list))
+        s.channel_stats = {cid: self.channel_stats.get(cid, 0) for cid in s.channel_stats}
+        writer.counts = {cid: self.counts.get(cid, 0) for cid in writer.counts}
+        s.message_start_time, s.message_end_time = self.start, self.end
+        writer.min_timestamp, writer.max_timestamp = self.min_timestamp, self.max_timestamp
 
 
 class BagWriter:
@@ -39,6 +80,11 @@ class BagWriter:
         Start a new file when its messages span this much log time (0: never).
     chunk_bytes
         Close and flush the pending MCAP chunk once it holds this many bytes.
+
+    Any ``OSError`` while writing, flushing or closing (a full disk above all) stops the writer:
+    the current file is cut back to its last flush, closed with the space reserve freed, and
+    ``metadata.yaml`` describes what is on disk; the call raises :class:`BagWriteError` and
+    ``failure`` keeps it. ``written`` counts the messages of the closed files per topic.
     """
 
     def __init__(self, path: str | Path, *, split_bytes: int = 0, split_seconds: float = 0.0,
@@ -55,7 +101,17 @@ class BagWriter:
         self._writer: Writer | None = None
         self._connections: dict[str, Any] = {}
         self._split_start_ns: int | None = None
-        self._open_split()
+        self._durable: _Durable | None = None
+        self._reserved = 0
+        self.failure: BagWriteError | None = None
+        self.metadata: dict[str, Any] = {}
+        self._guard(self._open_split)
+
+    @property
+    def written(self) -> dict[str, int]:
+        """Messages per topic in the closed files (as ``metadata.yaml`` says)."""
+        return {t['topic_metadata']['name']: t['message_count']
+                for t in self.metadata.get('topics_with_message_count', [])}
 
     def add_topic(self, topic: str, msgtype: str, qos: Sequence[Qos] = ()) -> None:
         """Register a topic with its type and the QoS profiles its publishers offer."""
@@ -66,28 +122,37 @@ class BagWriter:
 
     def write(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
         """Append one CDR-serialised message, stamped ``timestamp_ns`` (log time)."""
-        if self._writer is None:
-            raise BagError(f'bag {self.path} is closed')
+        self._storage()
+        self._guard(self._write, topic, timestamp_ns, data)
+
+    def flush(self) -> None:
+        """Put every message written so far on disk as a complete MCAP chunk."""
+        self._storage()
+        self._guard(self._flush)
+
+    def close(self) -> None:
+        """Finish the current file (index, summary, footer) and write ``metadata.yaml``."""
+        if self._writer is not None:
+            self._guard(self._close_split)
+        self._release_reserve()
+
+    def _write(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
         if self._split_due(timestamp_ns):
             self._close_split()
             self._open_split()
         self._split_start_ns = timestamp_ns if self._split_start_ns is None else self._split_start_ns
         self._writer.write(self._connections[topic], timestamp_ns, data)
         if self._storage().chunk.bio.tell() >= self.chunk_bytes:
-            self.flush()
+            self._flush()
 
-    def flush(self) -> None:
-        """Put every message written so far on disk as a complete MCAP chunk."""
+    def _flush(self) -> None:
         storage = self._storage()
         if storage.chunk.msgs:
             # rosbags has no public flush: its MCAP storage closes a chunk when it is full.
             storage.close_chunk()
         storage.bio.flush()
-
-    def close(self) -> None:
-        """Finish the current file (index, summary, footer) and write ``metadata.yaml``."""
-        if self._writer is not None:
-            self._close_split()
+        self._durable = _Durable.take(self._writer)
+        self._keep_reserve(RESERVE_BYTES + RESERVE_BYTES_PER_CHUNK * len(storage.chunks))
 
     def _storage(self):
         if self._writer is None or self._writer.storage is None:
@@ -108,9 +173,11 @@ class BagWriter:
                               storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
         self._split_start_ns = None
+        self._durable = None
         self._connections = {}
         for topic in self.topics:
             self._connect(topic)
+        self._flush()
 
     def _connect(self, topic: str) -> None:
         info = self.topics[topic]
@@ -120,15 +187,78 @@ class BagWriter:
             topic, info.msgtype, msgdef=msgdef, rihs01=digest, offered_qos_profiles=info.qos)
 
     def _close_split(self) -> None:
+        assert self._writer is not None
+        self._writer.close()
         writer, self._writer = self._writer, None
-        assert writer is not None
-        writer.close()
+        self._publish_split(writer)
+
+    def _publish_split(self, writer: Writer) -> None:
+        """Move a closed split up beside metadata.yaml and describe it there."""
         staging = writer.path
         mcap = staging / f'{staging.name}.mcap'
         mcap.replace(self.path / mcap.name)
         shutil.rmtree(staging)
         self.files.append(mcap.name)
-        write_metadata(self.path, self.files)
+        self.metadata = write_metadata(self.path, self.files)
+
+    # --- failures ----------------------------------------------------------------------------
+    def _guard(self, action, *args) -> None:
+        """Run a writing step; an OSError stops the writer and closes what is on disk."""
+        try:
+            action(*args)
+        except OSError as err:
+            where = self._writer.storage.path if self._writer and self._writer.storage else self.path
+            self._release_reserve()
+            closed = self._close_after_failure()
+            self.failure = BagWriteError(self.path, where, err, closed, sum(self.written.values()))
+            raise self.failure from err
+
+    def _close_after_failure(self) -> bool:
+        """Close the bag from what its last flush put on disk; False if even that failed."""
+        writer, self._writer = self._writer, None
+        try:
+            if writer is not None and self._cut_back(writer):
+                self._publish_split(writer)
+            else:
+                self.metadata = write_metadata(self.path, self.files)
+        except OSError:
+            return False
+        return True
+
+    def _cut_back(self, writer: Writer) -> bool:
+        """Cut the split back to its last flush and close it; False if nothing of it is kept."""
+        storage = writer.storage
+        if storage is None:              # the failure came after the file was complete
+            return True
+        with suppress(OSError):
+            storage.bio.close()          # drops what did not fit; cut away just below
+        if self._durable is None:        # not even the header reached the disk
+            shutil.rmtree(writer.path)
+            return False
+        os.truncate(storage.path, self._durable.offset)
+        self._durable.restore(writer)
+        storage.bio = storage.path.open('ab')
+        writer.close()
+        return True
+
+    def _keep_reserve(self, size: int) -> None:
+        """Grow the space reserve to ``size`` bytes (in steps, really allocated)."""
+        if size <= self._reserved:
+            return
+        size = max(size, 2 * self._reserved)
+        with (self.path / RESERVE_NAME).open('ab') as fh:
+            try:
+                os.posix_fallocate(fh.fileno(), 0, size)
+            except OSError as err:
+                if err.errno not in (errno.EOPNOTSUPP, errno.EINVAL):
+                    raise
+                fh.write(bytes(size - fh.tell()))
+        self._reserved = size
+
+    def _release_reserve(self) -> None:
+        with suppress(FileNotFoundError):
+            (self.path / RESERVE_NAME).unlink()
+        self._reserved = 0
 
 
 def write_metadata(path: Path, files: Sequence[str]) -> dict[str, Any]:

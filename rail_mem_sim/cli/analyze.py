@@ -6,6 +6,7 @@ tables and plots from :mod:`rail_mem_sim.report`.
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import sys
 from pathlib import Path
@@ -56,16 +57,18 @@ HELP_EPILOG = '''\
 forms:
   rail-mem-analyze BAG... [--out DIR] [--json FILE]
       analyse recordings: per-run DAF and jump class, the paper-layout table on stdout
-  rail-mem-analyze recover BAG...
+  rail-mem-analyze recover BAG... [--out DIR]
       repair bags whose recorder was killed (metadata.yaml missing, MCAP without summary):
       rewrites the complete chunks in place, keeps the damaged file as NAME.mcap.unfinished
-      and prints how many messages came back
+      and prints how many messages came back; with --out DIR the repaired bag is written to
+      the new directory DIR and BAG is left as it is (use it when BAG's disk is full)
 
 An unfinished bag can also be analysed directly: its complete chunks are read and a warning
 says how many messages that gave.
 
 exit codes: 0 success; 1 no complete run, or a run with a gap in its steps; 2 a bag is
-missing, unreadable or not a rail_mem_sim recording (or a usage error)
+missing, unreadable or not a rail_mem_sim recording (not MCAP, garbage metadata.yaml, messages
+not CDR), a repair failed (nothing is left behind), or a usage error
 '''
 
 
@@ -87,6 +90,9 @@ def build_recover_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=f'{PROG} recover',
                                 description='Repair bags whose recorder did not close them.')
     p.add_argument('bags', nargs='+', metavar='BAG')
+    p.add_argument('--out', metavar='DIR', type=Path,
+                   help='write the repaired bag into the new directory DIR (one BAG only) '
+                        'and leave BAG as it is')
     return p
 
 
@@ -97,13 +103,20 @@ def _fail(message: str, code: int) -> int:
 
 def cmd_recover(argv: Sequence[str]) -> int:
     """Repair each bag; exit 2 if one cannot be repaired."""
-    args = build_recover_parser().parse_args(argv)
+    parser = build_recover_parser()
+    args = parser.parse_args(argv)
+    if args.out and len(args.bags) > 1:
+        parser.error('--out takes one BAG')
     code = EXIT_OK
     for path in args.bags:
         try:
-            print(bag.recover(path).text())
-        except (bag.BagError, OSError, ConfigError) as err:
+            print(bag.recover(path, args.out).text())
+        except bag.BagError as err:
             code = _fail(str(err), EXIT_BAD_BAG)
+        except OSError as err:
+            hint = (f'; write the repaired bag elsewhere: {PROG} recover {path} --out DIR'
+                    if err.errno in (errno.ENOSPC, errno.EDQUOT) and not args.out else '')
+            code = _fail(f'{path}: repair failed, nothing changed: {err}{hint}', EXIT_BAD_BAG)
     return code
 
 

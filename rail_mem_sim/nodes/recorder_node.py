@@ -8,7 +8,11 @@ receive time. The QoS each topic's publishers offer is stored in the bag.
 The bag is closed completely on SIGINT and SIGTERM. The pending MCAP chunk is flushed to disk
 every ``flush_period`` seconds and whenever it reaches ``chunk_kb``, so after a SIGKILL at most
 the messages of that last interval are lost; ``rail-mem-analyze recover BAG`` repairs the rest.
-On exit the messages received per topic are printed.
+On exit the messages received and written per topic are printed.
+
+A full disk (or any other error writing the bag) stops the recording: the bag is closed with
+every chunk that reached the disk and a valid ``metadata.yaml``, one line names the full
+filesystem and how to recover, and the exit code is 3.
 """
 from __future__ import annotations
 
@@ -28,6 +32,9 @@ from rail_mem_sim.nodes import MATCHED_ALL
 from rail_mem_sim.nodes.interfaces import message_class, profile, stored_qos
 from rail_mem_sim.nodes.spinning import spin_until_shutdown
 
+EXIT_OK, EXIT_BAD_BAG, EXIT_WRITE_FAILED = 0, 2, 3
+
+
 class RecorderNode(Node):
     """Subscribe to a list of topics and write every message into one bag."""
 
@@ -45,6 +52,7 @@ class RecorderNode(Node):
         self.streams = []
         for topic in topics:
             self._subscribe_or_wait(topic)
+        # A BagWriteError raised here or in _on_message ends the spin: recording stops.
         self.create_timer(flush_period, self.bag.flush)
         self.unmatched = {stream.topic_name for stream in self.streams}
         self.match_timer = self.create_timer(0.05, self._report_matches)
@@ -103,21 +111,27 @@ class RecorderNode(Node):
     # --- the hot path ------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes) -> None:
         stamp = time.time_ns()
+        self.received[topic] += 1
         if topic not in self.bag.topics:
             offered = [stored_qos(i.qos_profile) for i in self.get_publishers_info_by_topic(topic)]
             self.bag.add_topic(topic, self.types[topic], offered)
         self.bag.write(topic, stamp, data)
-        self.received[topic] += 1
 
     # --- the end -------------------------------------------------------------------------------
     def finish(self) -> str:
-        """Close the bag; the per-topic counts as one line per topic."""
-        self.bag.close()
+        """Close the bag; the per-topic counts (received, written) as one line per topic."""
+        if self.bag.failure is None:
+            try:
+                self.bag.close()
+            except bag.BagWriteError:
+                pass    # self.bag.failure holds it; main reports it
         total = sum(self.received.values())
         wall = time.monotonic() - self.started
+        written = self.bag.written
         lines = [f'recorder_node: {total} messages in {wall:.1f} s into {self.bag.path} '
-                 f'({len(self.bag.files)} file(s))']
-        lines += [f'  {topic}: {count}' for topic, count in sorted(self.received.items())]
+                 f'({len(self.bag.files)} file(s), {sum(written.values())} messages written)']
+        lines += [f'  {topic}: {count} received, {written.get(topic, 0)} written'
+                  for topic, count in sorted(self.received.items())]
         return '\n'.join(lines)
 
 
@@ -125,7 +139,11 @@ def build_parser() -> argparse.ArgumentParser:
     """Command-line options (ROS parameters of the same names override after --ros-args)."""
     p = argparse.ArgumentParser(
         prog='recorder_node', description=__doc__.split('\n\n')[0],
-        epilog='Example: recorder_node --bag bags/table5 --split-duration 60')
+        epilog='Example: recorder_node --bag bags/table5 --split-duration 60\n\n'
+               'exit codes: 0 recorded and closed; 2 bad options or the bag path exists; '
+               '3 writing failed (disk full): the bag is closed with what reached the disk, '
+               'see the message for `rail-mem-analyze recover BAG --out DIR`',
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument('--bag', default=datetime.now().strftime('bags/rail_mem_sim_%Y%m%d_%H%M%S'),
                    help='bag directory to create; refused if it exists (default: %(default)s)')
     p.add_argument('--topics', nargs='+', default=[t.name for t in contract.RECORDED_TOPICS],
@@ -152,13 +170,15 @@ def main(args=None) -> int:
     argv = remove_ros_args(sys.argv if args is None else args)[1:]
     options = build_parser().parse_args(argv)
     rclpy.init(args=args)
-    node = None
+    node, failure = None, None
     try:
         node = RecorderNode(options)
         spin_until_shutdown(node)
+    except bag.BagWriteError as err:
+        failure = err   # after finish() has printed the counts
     except (bag.BagError, OSError) as err:
         print(f'recorder_node: {err}', file=sys.stderr)
-        return 2
+        return EXIT_BAD_BAG
     except KeyboardInterrupt:   # during start-up, before spinning
         pass
     finally:
@@ -166,7 +186,11 @@ def main(args=None) -> int:
             print(node.finish(), flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    failure = failure or (node.bag.failure if node is not None else None)
+    if failure is not None:
+        print(f'recorder_node: {failure}', file=sys.stderr, flush=True)
+        return EXIT_WRITE_FAILED
+    return EXIT_OK
 
 
 if __name__ == '__main__':
