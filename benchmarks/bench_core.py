@@ -1,21 +1,30 @@
-"""Benchmark of the physics core: time per Newmark step and the Table 5 grid wall time.
+"""Benchmark of the physics core: time per Newmark step, beside the old step in the same run.
 
-Each figure is printed beside a baseline measured in the same run:
-(i) uniform track, Hertz, 90 m/s: the model vs. the same model solving with LAPACK
-    ``dgbtrs`` (partial pivoting) instead of the unpivoted ``dtbsv`` sweeps;
-(ii) transition n = 8 at 90 m/s, x0 = 45 m, run to 90 m (the Table 5 layout, all three
-    phases): the model (twisted solve from fixed k1/k2 factors) vs. the same model
-    re-factoring the changed band matrix with ``dgbtrf`` whenever the transition moves;
-(iii) the same, timed only while x0 is inside the mesh (every step changes the matrix);
-(iv) the Table 5 grid (20 runs) on 2 processes vs. 1 process.
-Per-step figures are the best of three runs (the machine may be shared).
+The old implementation (commit ``OLD_COMMIT``: LAPACK factors in Python, the twisted k1/k2
+solver for a transition at constant speed, a dgbtrf refactorisation every step of a speed
+ramp) is extracted with ``git archive`` into a temporary directory and imported as the
+package ``old_model``, so no old code stays in the tree. Cases, all Hertz, 600 elements,
+dt = 0.5 ms (real time: 500 us/step):
 
-Usage: ``python3 benchmarks/bench_core.py [--quick]``. Exit code 0 on success.
+(i) uniform track, 90 m/s; (ii) transition n = 8 at 90 m/s, timed while x0 is inside the
+mesh (the matrix changes every step); (iii) a speed ramp 90 -> 50 m/s at 5 m/s^2, timed
+while the transition is inside the mesh; (iv) the compiled kernel alone with 4 and 12
+contact DOFs (moving forces) and 3 change points inside the mesh (no old path: it had one
+wheel); (v) the Table 5 grid (20 runs) on 2 processes vs 1 (not with ``--quick``).
+Per-step figures are the best of three runs (the machine may be shared). Start-up: the
+first compile with a cold numba cache and the load from the cache, each in a fresh process.
+
+Usage: ``python3 benchmarks/bench_core.py [--quick]``. Exit code 0 when every target is met.
 """
 from __future__ import annotations
 
 import argparse
+import io
+import os
+import subprocess
 import sys
+import tarfile
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -25,55 +34,96 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from rail_mem_sim.model import banded  # noqa: E402
+from rail_mem_sim.model import kernel  # noqa: E402
+from rail_mem_sim.model.beam import MovingElementRail  # noqa: E402
+from rail_mem_sim.model.foundation import FoundationProfile  # noqa: E402
 from rail_mem_sim.model.params import load_config, load_grid  # noqa: E402
 from rail_mem_sim.model.solver import TrackVehicleModel  # noqa: E402
 
-
-class PivotedModel(TrackVehicleModel):
-    """Baseline (i): every solve through dgbtrs with partial pivoting."""
-
-    def _factor(self):
-        super()._factor()
-        self._lu = banded.PivotedBandSolver(self.rail.keff_band)
-
-
-class RefactorModel(TrackVehicleModel):
-    """Baseline (ii, iii): update the changed elements and re-factor the band every move."""
-
-    def _configure(self):
-        super()._configure()
-        if self._twisted is not None:
-            self._twisted = None
-            self._rhs = np.zeros(self.rail.n_dof)
-            self._factor()
+OLD_COMMIT = "5255a90"
+DT_US = 500.0
+UNIFORM = {"transition.stiffness_ratio": 1.0, "irregularity.amplitude": 0.0005,
+           "solver.distance": 1e4}
+# x0 enters the mesh (30 m ahead of the wheel) after 1 m and leaves it after 61 m
+INSIDE = {"transition.stiffness_ratio": 8.0, "irregularity.amplitude": 0.0005,
+          "transition.position": 31.0, "solver.distance": 200.0}
+START_UP = ("from rail_mem_sim.model.params import load_config\n"
+            "from rail_mem_sim.model.solver import TrackVehicleModel\n"
+            "TrackVehicleModel(load_config(overrides={'transition.stiffness_ratio': 8.0}))"
+            ".advance(10)\n")
 
 
-def per_step_us(cls, overrides, warm_up, steps, repeats=3):
-    """Best of ``repeats`` runs: microseconds per step over ``steps`` steps after ``warm_up``."""
+def import_old_model(workdir: Path):
+    """``rail_mem_sim/model`` of ``OLD_COMMIT`` as the package ``old_model``."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", OLD_COMMIT, "rail_mem_sim/model"],
+                             check=True, capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(workdir, filter="data")
+    (workdir / "rail_mem_sim" / "model").rename(workdir / "old_model")
+    sys.path.insert(0, str(workdir))
+    import old_model.params
+    import old_model.solver
+    return old_model.solver.TrackVehicleModel, old_model.params.load_config
+
+
+def per_step_us(make, warm_up: int, steps: int, ramp_to: float | None = None, repeats=3):
+    """Best of ``repeats``: microseconds per step over ``steps`` steps after ``warm_up``
+    (then, with ``ramp_to``, a new target speed)."""
     best = float("inf")
     for _ in range(repeats):
-        model = cls(load_config(overrides=overrides))
+        model = make()
         model.advance(warm_up)
+        if ramp_to is not None:
+            model.set_target_speed(ramp_to)
         t = time.perf_counter()
         batch = model.advance(steps)
         best = min(best, (time.perf_counter() - t) / len(batch) * 1e6)
     return best
 
 
+def kernel_us(wheels: int, steps: int, repeats=3) -> float:
+    """The compiled kernel alone: ``wheels`` moving forces, change points at x = 25, 35 and
+    45 m (n = 0.2, 8, 2), timed from travel 15 m, where all three are inside the mesh."""
+    cfg = load_config(overrides={"vehicle.model": "moving_force", "solver.distance": 1e4})
+    model = TrackVehicleModel(cfg)
+    dofs = np.linspace(100, 1100, wheels).round().astype(int) // 2 * 2   # displacement DOFs
+    best = float("inf")
+    for _ in range(repeats):
+        rail = MovingElementRail(cfg, model.newmark, contact_dofs=dofs)
+        rail.configure(FoundationProfile.from_ratios(cfg, [25.0, 35.0, 45.0], [0.2, 8.0, 2.0]),
+                       15.0, 90.0, 0.0)
+        state = model._state.copy()
+        state[kernel.T_POSITION] = 15.0
+        out = np.empty((kernel.OUT_ROWS, steps))
+        t = time.perf_counter()
+        done, bad = kernel.advance(rail.state, model._vehicle, model._par, state, out, steps)
+        best = min(best, (time.perf_counter() - t) / done * 1e6)
+        assert bad < 0 and rail.state.rel.min() > 0 and rail.state.rel.max() < rail.elements
+    return best
+
+
+def start_up_seconds() -> tuple[float, float]:
+    """Seconds to build a model and take 10 steps in a fresh process: cold numba cache
+    (compile), then the same cache (load)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
+        times = []
+        for _ in range(2):
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-c", START_UP], check=True, env=env, cwd=ROOT)
+            times.append(time.perf_counter() - t)
+    return times[0], times[1]
+
+
 def _run_case(cfg):
     return TrackVehicleModel(cfg).advance(10**7).contact_force.max()
 
 
-def grid_seconds(workers):
+def grid_seconds(workers: int) -> float:
     cases = [cfg for _, cfg in load_grid(ROOT / "config" / "table5.yaml").cases()]
     t = time.perf_counter()
-    if workers == 1:
-        for cfg in cases:
-            _run_case(cfg)
-    else:
-        with ProcessPoolExecutor(workers) as pool:
-            list(pool.map(_run_case, cases))
+    with ProcessPoolExecutor(workers) as pool:
+        list(pool.map(_run_case, cases))
     return time.perf_counter() - t
 
 
@@ -82,30 +132,30 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer steps, no grid timing")
     args = parser.parse_args(argv)
     steps = 300 if args.quick else 1300
-    dt = 0.0005
-    uniform = {"transition.stiffness_ratio": 1.0, "irregularity.amplitude": 0.0005,
-               "solver.distance": 1e4}
-    table5 = {"transition.stiffness_ratio": 8.0, "irregularity.amplitude": 0.0005,
-              "transition.position": 45.0, "solver.distance": 90.0}
-    # x0 enters the mesh (30 m ahead of the wheel) after 1 m and leaves it after 61 m
-    inside = dict(table5, **{"transition.position": 31.0, "solver.distance": 200.0})
-    whole = (20, 10**7)
-    cases = [
-        ("uniform, Hertz, 90 m/s", uniform, (20, steps), PivotedModel, "dgbtrs solve", 50.0),
-        ("transition n=8, 90 m/s", table5, whole, RefactorModel, "dgbtrf per move", 100.0),
-        ("  x0 inside the mesh", inside, (30, steps), RefactorModel, "dgbtrf per move", 100.0),
-    ]
-    rows = [(name, per_step_us(TrackVehicleModel, cfg, *span), per_step_us(base, cfg, *span),
-             base_name, target) for name, cfg, span, base, base_name, target in cases]
-    print(f"{'case':26s} {'us/step':>9s} {'x real time':>11s} {'baseline':>9s} {'speed-up':>8s}  target")
-    ok = True
-    for name, us, base, base_name, target in rows:
-        print(f"{name:26s} {us:9.1f} {dt * 1e6 / us:11.1f} {base:9.1f} {base / us:8.2f}x  "
-              f"<= {target:.0f} us ({base_name} baseline)")
-        ok &= us <= target
+    cold, cached = start_up_seconds()
+    print(f"start-up (model + 10 steps, fresh process): {cold:.1f} s with a cold numba cache "
+          f"(compile), {cached:.1f} s from the cache")
+    with tempfile.TemporaryDirectory() as workdir:
+        old_model, old_config = import_old_model(Path(workdir))
+        cases = [("uniform, 90 m/s", UNIFORM, (20, steps, None), 20.0),
+                 ("transition n=8, x0 in mesh", INSIDE, (30, steps, None), 25.0),
+                 ("ramp 90->50, x0 in mesh", INSIDE, (30, steps, 50.0), 100.0)]
+        print(f"{'case':28s} {'us/step':>8s} {'x real':>7s} {'old us':>8s} {'x real':>7s} "
+              f"{'speed-up':>8s}  target")
+        ok = True
+        for name, cfg, span, target in cases:
+            new = per_step_us(lambda: TrackVehicleModel(load_config(overrides=cfg)), *span)
+            old = per_step_us(lambda: old_model(old_config(overrides=cfg)), *span)
+            print(f"{name:28s} {new:8.1f} {DT_US / new:7.1f} {old:8.1f} {DT_US / old:7.1f} "
+                  f"{old / new:7.1f}x  <= {target:.0f} us")
+            ok &= new <= target
+    for wheels in (4, 12):
+        us = kernel_us(wheels, min(steps, 800))
+        print(f"{f'kernel, {wheels} contact DOFs, 3 points':28s} {us:8.1f} {DT_US / us:7.1f} "
+              f"{'-':>8s} {'-':>7s} {'-':>8s}  (no old path: one wheel)")
     if not args.quick:
         t2, t1 = grid_seconds(2), grid_seconds(1)
-        print(f"Table 5 grid (20 runs): {t2:.2f} s on 2 processes, baseline 1 process {t1:.2f} s "
+        print(f"Table 5 grid (20 runs): {t2:.2f} s on 2 processes, {t1:.2f} s on 1 "
               f"({t1 / t2:.2f}x); target < 10 s")
         ok &= t2 < 10.0
     print("all targets met" if ok else "some targets missed", file=sys.stderr)

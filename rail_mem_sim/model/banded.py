@@ -93,31 +93,59 @@ def factor_from(a, lu, inv, first):
 
 
 @jit
-def solve_many(lu, inv, x):
-    """Overwrite every row of ``x`` (right-hand sides, ``(k, n)``) by ``A^-1 x[r]``.
-
-    The sweeps are chains of dependent operations; solving the right-hand sides side by side
-    lets their chains overlap, so a few extra ones cost little.
-    """
-    k, n = x.shape
-    for i in range(1, min(HALF, n)):                       # rows with fewer than HALF left
-        for p in range(i):
-            for r in range(k):
-                x[r, i] -= lu[i, p - i + HALF] * x[r, p]
+def _sweep_pair(lu, inv, x, r, t):
+    """Interior rows of both sweeps for right-hand sides ``x[r]`` and ``x[t]`` together
+    (``t == r`` for a single one). The three newest values of each chain stay in registers
+    and the newest term is subtracted last, so each row waits for one multiply-subtract."""
+    n = x.shape[1]
+    a3, a2, a1, b3, b2, b1 = x[r, 0], x[r, 1], x[r, 2], x[t, 0], x[t, 1], x[t, 2]
     for i in range(HALF, n):
         l3, l2, l1 = lu[i, 0], lu[i, 1], lu[i, 2]
-        for r in range(k):
-            x[r, i] = x[r, i] - l3 * x[r, i - 3] - l2 * x[r, i - 2] - l1 * x[r, i - 1]
-    for i in range(n - 1, max(n - 1 - HALF, -1), -1):      # rows with fewer than HALF right
-        for m in range(n - 1, i, -1):
-            for r in range(k):
-                x[r, i] -= lu[i, m - i + HALF] * x[r, m]
-        for r in range(k):
-            x[r, i] *= inv[i]
-    for i in range(n - 1 - HALF, -1, -1):
+        a = x[r, i] - l3 * a3 - l2 * a2 - l1 * a1
+        b = x[t, i] - l3 * b3 - l2 * b2 - l1 * b1
+        x[r, i], x[t, i] = a, b
+        a3, a2, a1, b3, b2, b1 = a2, a1, a, b2, b1, b
+    _last_rows(lu, inv, x, r)
+    if t != r:
+        _last_rows(lu, inv, x, t)
+    m = n - 1 - HALF
+    a3, a2, a1, b3, b2, b1 = x[r, m + 3], x[r, m + 2], x[r, m + 1], x[t, m + 3], x[t, m + 2], x[t, m + 1]
+    for i in range(m, -1, -1):
         u3, u2, u1, d = lu[i, 6], lu[i, 5], lu[i, 4], inv[i]
-        for r in range(k):
-            x[r, i] = (x[r, i] - u3 * x[r, i + 3] - u2 * x[r, i + 2] - u1 * x[r, i + 1]) * d
+        a = (x[r, i] - u3 * a3 - u2 * a2 - u1 * a1) * d
+        b = (x[t, i] - u3 * b3 - u2 * b2 - u1 * b1) * d
+        x[r, i], x[t, i] = a, b
+        a3, a2, a1, b3, b2, b1 = a2, a1, a, b2, b1, b
+
+
+@jit
+def _first_rows(lu, x, r):
+    """Forward sweep of the rows with fewer than ``HALF`` entries left of the diagonal."""
+    for i in range(1, min(HALF, x.shape[1])):
+        for p in range(i):
+            x[r, i] -= lu[i, p - i + HALF] * x[r, p]
+
+
+@jit
+def _last_rows(lu, inv, x, r):
+    """Backward sweep of the rows with fewer than ``HALF`` entries right of the diagonal."""
+    n = x.shape[1]
+    for i in range(n - 1, n - 1 - HALF, -1):
+        for m in range(n - 1, i, -1):
+            x[r, i] -= lu[i, m - i + HALF] * x[r, m]
+        x[r, i] *= inv[i]
+
+
+@jit
+def solve_many(lu, inv, x):
+    """Overwrite every row of ``x`` (right-hand sides, ``(k, n)``, ``n > 2 HALF``) by
+    ``A^-1 x[r]``; pairs of right-hand sides share the sweeps so that their dependency
+    chains overlap (two cost about as much as one)."""
+    k = x.shape[0]
+    for r in range(k):
+        _first_rows(lu, x, r)
+    for r in range(0, k, 2):
+        _sweep_pair(lu, inv, x, r, min(r + 1, k - 1))
 
 
 @jit

@@ -70,19 +70,20 @@ def _add_piece(out, stiffness, damping, integrals, xi_a, xi_b):
     ``int_0^xi N^T N'``; ``integrals[:, 7]`` the whole-element values (exact at ``xi = 1``).
     """
     for f in range(2):
-        lo = np.zeros((4, 4))
-        hi = integrals[f, 7].copy() if xi_b == 1.0 else np.zeros((4, 4))
-        for p in range(7):
-            if xi_a > 0.0:
-                lo += xi_a ** (p + 1) * integrals[f, p]
-            if xi_b < 1.0:
-                hi += xi_b ** (p + 1) * integrals[f, p]
-        part = hi - lo
-        if f == 0:
-            out[0] += stiffness * part
-            out[1] += damping * part
-        else:
-            out[2] += damping * part
+        for a in range(4):
+            for b in range(4):
+                lo = hi = 0.0
+                power_a, power_b = xi_a, xi_b
+                for p in range(7):
+                    lo += power_a * integrals[f, p, a, b]
+                    hi += power_b * integrals[f, p, a, b]
+                    power_a, power_b = power_a * xi_a, power_b * xi_b
+                part = (integrals[f, 7, a, b] if xi_b == 1.0 else hi) - lo
+                if f == 0:
+                    out[0, a, b] += stiffness * part
+                    out[1, a, b] += damping * part
+                else:
+                    out[2, a, b] += damping * part
 
 
 @jit

@@ -124,11 +124,14 @@ def combine(bands, speed, accel, first, last):
 def refresh_elements(rail, c_v, first, last):
     """Re-integrate the foundation of elements ``first..last`` and re-assemble the part rows
     they touch; returns those rows ``(first_row, last_row)``."""
+    found, parts, beam = rail.found, rail.parts, rail.beam
     for e in range(first, last + 1):
-        element_foundation(e, rail.rel, rail.segments, rail.integrals, rail.found[:, e])
-        rail.parts[0, e] = rail.beam[0] + rail.found[0, e] + c_v * rail.found[1, e]
-        rail.parts[1, e] = rail.beam[1] - rail.found[2, e]
-        rail.parts[2, e] = rail.found[1, e]
+        element_foundation(e, rail.rel, rail.segments, rail.integrals, found[:, e])
+        for a in range(4):
+            for b in range(4):
+                parts[0, e, a, b] = beam[0, a, b] + found[0, e, a, b] + c_v * found[1, e, a, b]
+                parts[1, e, a, b] = beam[1, a, b] - found[2, e, a, b]
+                parts[2, e, a, b] = found[1, e, a, b]
     lo, hi = 2 * first, min(2 * last + 3, rail.free.shape[0] - 1)
     assemble_rows(rail.bands[S0], rail.parts[0], rail.free, lo, hi)
     assemble_rows(rail.bands[S1], rail.parts[1], rail.free, lo, hi)
@@ -195,7 +198,10 @@ def _ramp(par, state):
 @jit
 def _wheel_contact(rail, vehicle, par, irregularity):
     """Vehicle free response and the exact contact solve: ``(force, delta, wheelset)``."""
-    z = vehicle.step_map @ vehicle.history
+    z = np.zeros(7)
+    for r in range(7):
+        for k in range(6):
+            z[r] += vehicle.step_map[r, k] * vehicle.history[k]
     wheel_free = z[6] + vehicle.wheel[0]
     c, h_w = rail.contact_dofs[0], vehicle.wheel[1]
     delta_free = wheel_free - rail.solutions[0, c] + irregularity
@@ -205,7 +211,8 @@ def _wheel_contact(rail, vehicle, par, irregularity):
     else:
         force, delta = _hertz(delta_free, compliance, par[P_HERTZ])
     vehicle.previous[:] = vehicle.history
-    vehicle.history[:] = z[:6] + vehicle.constant + force * vehicle.per_newton
+    for k in range(6):
+        vehicle.history[k] = z[k] + vehicle.constant[k] + force * vehicle.per_newton[k]
     return force, delta, wheel_free + force * h_w
 
 
