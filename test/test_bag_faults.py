@@ -8,7 +8,6 @@ it published.
 """
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
