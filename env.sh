@@ -24,5 +24,6 @@ case ":$PATH:" in
 esac
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/rail_mem_sim/numba}"  # compiled step kernel, out of the tree
 [ -n "$_rms_nounset" ] && set -u
 unset _rms_root _rms_nounset
