@@ -6,11 +6,25 @@ and a description. The YAML files in ``config/``, the ROS parameter declarations
 
 A transition is switched off by ``transition.stiffness_ratio = 1`` (uniform track); the
 position ``transition.position`` is then ignored.
+
+Errors and warnings
+-------------------
+:class:`ConfigError` (one line: the key, the value, the allowed range) where the model could
+not give a meaningful answer: a value outside its range, a time step that skips elements or
+under-samples the irregularity, a mesh too short for the rail's decay length, a run of
+absurdly many steps; and, asked by the study whose result is the analysis, a run that ends
+before its analysis window (:func:`check_analysis_window`). :class:`ConfigWarning` where the
+input is legal and the run is sound but its result is probably not what was meant (every
+counted episode would be class S; a transition that never enters the mesh): a person may mean
+it, so it is said, not refused.
 """
 from __future__ import annotations
 
+import difflib
 import math
+import numbers
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
@@ -20,6 +34,28 @@ import yaml
 
 class ConfigError(ValueError):
     """A configuration value is unknown, of the wrong type or outside its allowed range."""
+
+
+class ConfigWarning(UserWarning):
+    """A legal configuration whose result is probably not what was meant."""
+
+
+#: Longest text of a key or value quoted in a message: a 10 MB key is shown by its start.
+SHOWN_CHARS = 60
+#: Largest parameter or schedule file read: such files are a few kB; this keeps a wrong path
+#: (a log, /dev/zero) from filling the memory.
+MAX_FILE_BYTES = 1 << 20
+
+
+def clip(text: Any) -> str:
+    """``str(text)`` for a message, cut after :data:`SHOWN_CHARS` characters."""
+    text = str(text)
+    return text if len(text) <= SHOWN_CHARS else text[:SHOWN_CHARS] + "…"
+
+
+def shown(value: Any) -> str:
+    """``repr(value)`` for a message, cut after :data:`SHOWN_CHARS` characters."""
+    return clip(repr(value))
 
 
 @dataclass(frozen=True)
@@ -154,7 +190,33 @@ def _yaml(text_or_stream, source: str = "YAML text"):
         mark = getattr(err, "problem_mark", None)
         where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise ConfigError(f"{source}:{where}: not valid YAML ({problem})") from None
+        raise ConfigError(f"{source}:{where}: not valid YAML ({clip(problem)})") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: not valid YAML (nested too deeply)") from None
+    except ValueError as err:  # an integer of more than 4300 digits
+        raise ConfigError(f"{source}: not a usable value ({clip(err)})") from None
+
+
+def load_yaml(path: str | Path) -> Any:
+    """Parse a YAML file (UTF-8, at most :data:`MAX_FILE_BYTES`, ``1e7`` read as a float).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file: too large, not UTF-8 text, or not valid YAML.
+    OSError
+        The file cannot be read (missing, a directory, no permission).
+    """
+    with open(path, "rb") as fh:
+        data = fh.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:
+        raise ConfigError(f"{path}: larger than {MAX_FILE_BYTES >> 10} KiB: not a parameter file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{path}: not UTF-8 text (byte 0x{data[err.start]:02x} at offset "
+                          f"{err.start}): not a YAML parameter file") from None
+    return _yaml(text, str(path))
 
 
 #: The discretisation: fixed for the lifetime of a simulator (read-only in sim_node).
@@ -176,42 +238,171 @@ def critical_speed(stiffness: float, flexural_rigidity: float, mass_per_length: 
     return (4.0 * stiffness * flexural_rigidity / mass_per_length**2) ** 0.25
 
 
-def _check_value(p: Parameter, value: Any) -> Any:
-    if p.kind == "str":
-        if not isinstance(value, str) or value not in p.choices:
-            raise ConfigError(f"{p.name}={value!r} is not allowed: expected {p.range_text()}")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{p.name}={value!r} has the wrong type: expected a number in "
+#: A number written as text: YAML 1.1 loaders read ``2e7`` (no dot) as the string "2e7".
+_NUMBER_TEXT = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _number(p: Parameter, value: Any) -> int | float:
+    """The number a numeric parameter was given: an int, a float or a number literal as text
+    (never a bool, which YAML reads from ``yes``/``no``)."""
+    if isinstance(value, str) and _NUMBER_TEXT.fullmatch(value.strip()):
+        try:
+            value = float(value) if any(c in value for c in ".eE") else int(value)
+        except ValueError:  # more than 4300 digits
+            raise ConfigError(f"{p.name}={shown(value)} is out of range: allowed "
+                              f"{p.range_text()}") from None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{p.name}={shown(value)} has the wrong type: expected a number in "
                           f"{p.range_text()}")
-    if p.kind == "int":
-        if isinstance(value, float) and not value.is_integer():
-            raise ConfigError(f"{p.name}={value!r} must be an integer in {p.range_text()}")
-        value = int(value)
-    else:
-        value = float(value)
-        if not math.isfinite(value):
-            raise ConfigError(f"{p.name}={value!r} must be finite, in {p.range_text()}")
-    lo_bad = p.minimum is not None and (value < p.minimum or (value == p.minimum and not p.min_inclusive))
-    hi_bad = p.maximum is not None and (value > p.maximum or (value == p.maximum and not p.max_inclusive))
-    if lo_bad or hi_bad:
-        raise ConfigError(f"{p.name}={value!r} is out of range: allowed {p.range_text()}")
     return value
 
 
-def _check_cross(cfg: dict[str, Any]) -> None:
-    ei, m = cfg["rail.flexural_rigidity"], cfg["rail.mass_per_length"]
-    k1 = cfg["foundation.stiffness"]
-    k_min = k1 * min(1.0, cfg["transition.stiffness_ratio"])
-    v_cr = critical_speed(k_min, ei, m)
+def _check_value(p: Parameter, value: Any) -> Any:
+    if p.kind == "str":
+        if not isinstance(value, str) or value not in p.choices:
+            raise ConfigError(f"{p.name}={shown(value)} is not allowed: expected {p.range_text()}")
+        return value
+    value = _number(p, value)
+    if p.kind == "int":
+        if isinstance(value, float) and not value.is_integer():
+            raise ConfigError(f"{p.name}={shown(value)} must be an integer in {p.range_text()}")
+        value = int(value)
+    else:
+        try:
+            value = float(value)  # the integer trap: speed: 70 is the float 70.0
+        except OverflowError:
+            raise ConfigError(f"{p.name}={shown(value)} is out of range: allowed "
+                              f"{p.range_text()}") from None
+        if not math.isfinite(value):
+            raise ConfigError(f"{p.name}={shown(value)} must be finite, in {p.range_text()}")
+    lo_bad = p.minimum is not None and (value < p.minimum or (value == p.minimum and not p.min_inclusive))
+    hi_bad = p.maximum is not None and (value > p.maximum or (value == p.maximum and not p.max_inclusive))
+    if lo_bad or hi_bad:
+        raise ConfigError(f"{p.name}={shown(value)} is out of range: allowed {p.range_text()}")
+    return value
+
+
+def check_values(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Each model parameter among ``values`` checked alone and converted (``70`` -> ``70.0``
+    for a float); other keys (node settings) pass unchanged. For partial sets, e.g. schedules."""
+    return {k: _check_value(SCHEMA[k], v) if k in SCHEMA else v for k, v in values.items()}
+
+
+#: Fewest time steps per irregularity wavelength, λ/(v Δt): the Newmark period error
+#: (2π/N)²/12 is 3 % at N = 10 (the default, 1 m at 90 m/s and 0.5 ms, takes 22).
+MIN_STEPS_PER_WAVELENGTH = 10
+#: Smallest β·L/2: the static deflection e^(−β|r|) at the clamped ends below 1e-6 of its peak
+#: (e^(−14) = 8e-7), so the ends do not load the wheel; the default 60 m has βL/2 = 24.
+MIN_DECAY_HALF_LENGTH = 14.0
+#: Most time steps of one run, distance/(v Δt): about an hour at ~70 µs per step here; more
+#: is a slip (solver.dt=1e-12 would sit at 0 % for ever), not a study.
+MAX_STEPS = 5e7
+
+
+def decay_rate(stiffness: float, flexural_rigidity: float) -> float:
+    """β = (k / 4EI)^(1/4) (1/m): the static rail deflection decays like e^(−β|r|)."""
+    return (stiffness / (4.0 * flexural_rigidity)) ** 0.25
+
+
+def _softest_stiffness(cfg: Mapping[str, Any]) -> float:
+    return cfg["foundation.stiffness"] * min(1.0, cfg["transition.stiffness_ratio"])
+
+
+def _check_speed(cfg: Mapping[str, Any]) -> None:
+    v_cr = critical_speed(_softest_stiffness(cfg), cfg["rail.flexural_rigidity"],
+                          cfg["rail.mass_per_length"])
     if cfg["vehicle.speed"] >= v_cr:
         raise ConfigError(f"vehicle.speed={cfg['vehicle.speed']!r} is out of range: allowed "
                           f"(0, {v_cr:.6g}) m/s, below the critical speed (4 k EI / m^2)^(1/4) "
                           f"of the softer track part")
+
+
+def _check_mesh(cfg: Mapping[str, Any]) -> None:
     if cfg["mesh.elements"] % 2:
         raise ConfigError(f"mesh.elements={cfg['mesh.elements']!r} must be even so that the "
                           f"load sits on the middle node: allowed even integers in "
                           f"{SCHEMA['mesh.elements'].range_text()}")
+    beta = decay_rate(_softest_stiffness(cfg), cfg["rail.flexural_rigidity"])
+    length = cfg["mesh.length"]
+    if beta * length / 2.0 < MIN_DECAY_HALF_LENGTH:
+        raise ConfigError(
+            f"mesh.length={length!r} m is too short: the clamped ends must lie where the "
+            f"deflection e^(-beta L/2) has died out, beta L/2 >= {MIN_DECAY_HALF_LENGTH:g} with "
+            f"beta = (k/4EI)^(1/4) = {beta:.4g} 1/m on the softer foundation k = "
+            f"{_softest_stiffness(cfg):.4g} N/m^2, here "
+            f"{beta * length / 2.0:.3g}: allowed mesh.length >= "
+            f"{2.0 * MIN_DECAY_HALF_LENGTH / beta:.4g} m")
+
+
+def _check_time_step(cfg: Mapping[str, Any]) -> None:
+    v, dt, wavelength = cfg["vehicle.speed"], cfg["solver.dt"], cfg["irregularity.wavelength"]
+    element = cfg["mesh.length"] / cfg["mesh.elements"]
+    dt_max = min(element, wavelength / MIN_STEPS_PER_WAVELENGTH) / v
+    if dt <= dt_max * (1.0 + 1e-12):
+        return
+    if v * dt > element:
+        why = (f"the wheel moves v dt = {v * dt:.4g} m per step, more than one element "
+               f"(mesh.length/mesh.elements = {element:.4g} m)")
+    else:
+        why = (f"{wavelength / (v * dt):.3g} steps per irregularity wavelength "
+               f"({wavelength:g} m), fewer than {MIN_STEPS_PER_WAVELENGTH}")
+    raise ConfigError(f"solver.dt={dt!r} s is too large at vehicle.speed={v:g} m/s: {why}; "
+                      f"the moving transition and the irregularity are sampled once per step: "
+                      f"allowed solver.dt <= {dt_max:.4g} s at this speed (or vehicle.speed <= "
+                      f"{v * dt_max / dt:.4g} m/s at this step)")
+
+
+def run_steps(config: Mapping[str, Any]) -> float:
+    """Time steps of a run at constant speed: solver.distance / (vehicle.speed * solver.dt)."""
+    return config["solver.distance"] / (config["vehicle.speed"] * config["solver.dt"])
+
+
+def _check_step_count(cfg: Mapping[str, Any]) -> None:
+    steps = run_steps(cfg)
+    if steps > MAX_STEPS:
+        raise ConfigError(f"solver.distance={cfg['solver.distance']:g} m at vehicle.speed="
+                          f"{cfg['vehicle.speed']:g} m/s with solver.dt={cfg['solver.dt']:g} s "
+                          f"is {steps:.3g} steps, more than the {int(MAX_STEPS):,} a run may take: "
+                          f"shorten the run or enlarge solver.dt")
+
+
+def _warn_dubious(cfg: Mapping[str, Any]) -> None:
+    layout = analysis_layout(cfg)
+    span = layout["window_end"] - layout["window_start"]
+    if 0.0 < span <= layout["sustained_window"]:
+        warnings.warn(f"analysis.sustained_window={layout['sustained_window']:g} m covers the "
+                      f"whole analysis window ({layout['window_start']:g} to "
+                      f"{layout['window_end']:g} m): every counted episode will be class S",
+                      ConfigWarning, stacklevel=4)
+    front = cfg["solver.distance"] + cfg["mesh.length"] / 2.0
+    if cfg["transition.stiffness_ratio"] != 1.0 and cfg["transition.position"] > front:
+        warnings.warn(f"transition.stiffness_ratio={cfg['transition.stiffness_ratio']:g} has no "
+                      f"effect: transition.position={cfg['transition.position']:g} m lies beyond "
+                      f"the mesh front at the end of the run (solver.distance + mesh.length/2 = "
+                      f"{front:g} m)", ConfigWarning, stacklevel=4)
+
+
+def _check_cross(cfg: dict[str, Any]) -> None:
+    """The checks between parameters, in the order a person fixes them."""
+    _check_speed(cfg)
+    _check_mesh(cfg)
+    _check_time_step(cfg)
+    _check_step_count(cfg)
+    _warn_dubious(cfg)
+
+
+def check_analysis_window(config: Mapping[str, Any]) -> None:
+    """Refuse a run that ends before its analysis window starts (its class would be 0 and its
+    DAF null). Not part of :func:`validate`: the model itself runs any distance; the study,
+    whose result is that analysis, asks for it."""
+    layout = analysis_layout(config)
+    if config["solver.distance"] <= layout["window_start"]:
+        raise ConfigError(
+            f"solver.distance={config['solver.distance']:g} m ends before the analysis window "
+            f"starts at {layout['window_start']:g} m (analysis.window_reference="
+            f"{config['analysis.window_reference']}, analysis.window_offset="
+            f"{config['analysis.window_offset']:g} m): allowed solver.distance > "
+            f"{layout['window_start']:g} m")
 
 
 def validate(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -220,13 +411,24 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     Raises
     ------
     ConfigError
-        For an unknown key, a wrong type, NaN/inf, a value out of range, or a speed at or
-        above the critical speed. The message names the key, the value and the allowed range.
+        For an unknown key, a wrong type (``70`` and ``"2e7"`` are numbers, ``true`` is not),
+        NaN/inf, a value out of range, a speed at or above the critical speed, a mesh shorter
+        than the rail's decay needs, a time step that skips elements or under-samples the
+        irregularity, or more than :data:`MAX_STEPS` steps. The message names the key, the
+        value and the allowed range.
+
+    Warns
+    -----
+    ConfigWarning
+        Every counted episode would be class S; a transition that never enters the mesh.
     """
     unknown = [k for k in config if k not in SCHEMA]
     if unknown:
-        raise ConfigError(f"unknown parameter {unknown[0]}={config[unknown[0]]!r}: allowed keys "
-                          f"are {', '.join(SCHEMA)}")
+        key = unknown[0]
+        close = difflib.get_close_matches(str(key), SCHEMA, n=1)
+        hint = f"did you mean {close[0]}? " if close else ""
+        raise ConfigError(f"unknown parameter {clip(key)}={shown(config[key])}: {hint}"
+                          f"allowed keys are {', '.join(SCHEMA)}")
     cfg = defaults()
     for key, value in config.items():
         cfg[key] = _check_value(SCHEMA[key], value)
@@ -250,16 +452,16 @@ def parse_override(text: str) -> tuple[str, Any]:
     """Parse ``KEY=VALUE``; the value is read as YAML (``90``, ``1e7``, ``hertz``, ``.nan``)."""
     key, sep, raw = text.partition("=")
     if not sep or not key.strip():
-        raise ConfigError(f"override {text!r} is not of the form KEY=VALUE")
-    return key.strip(), _yaml(raw, f"override {text!r}") if raw.strip() else raw
+        raise ConfigError(f"override {shown(text)} is not of the form KEY=VALUE")
+    return key.strip(), _yaml(raw, f"override {shown(text)}") if raw.strip() else raw
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Read a flat or nested YAML parameter file into flat dotted keys (not validated)."""
-    with open(path, encoding="utf-8") as fh:
-        tree = _yaml(fh, str(path)) or {}
+    tree = load_yaml(path) or {}
     if not isinstance(tree, Mapping):
-        raise ConfigError(f"{path}: expected a mapping of parameters at the top level")
+        raise ConfigError(f"{path}: expected a mapping of parameters at the top level, "
+                          f"found {type(tree).__name__} {shown(tree)}")
     return flatten(tree)
 
 
@@ -316,8 +518,9 @@ class GridSpec:
 def load_grid(path: str | Path) -> GridSpec:
     """Read a grid file: base parameter file (relative to it), overrides, axes, run layout."""
     path = Path(path)
-    with open(path, encoding="utf-8") as fh:
-        tree = _yaml(fh, str(path))
+    tree = load_yaml(path)
+    if not isinstance(tree, Mapping) or not isinstance(tree.get("grid"), Mapping):
+        raise ConfigError(f"{path}: not a grid file: expected a 'grid' mapping of axes")
     base = read_yaml(path.parent / tree["base"]) if tree.get("base") else {}
     config = validate({**base, **flatten(tree.get("config", {}))})
     axes = dict(tree["grid"])
