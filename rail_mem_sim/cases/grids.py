@@ -11,12 +11,15 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from rail_mem_sim.model.params import GridSpec, load_config, load_grid, parse_override, read_yaml, validate
+from rail_mem_sim.model.params import (ConfigError, GridSpec, check_analysis_window, clip,
+                                      load_config, load_grid, parse_override, read_yaml, validate)
 from rail_mem_sim.paths import share_path
 
 #: The cases of the contact-law comparison (the paper's Figs 3 and 4): amplitude per figure.
 CONTACT_AMPLITUDES = {'fig3': 2.0e-3, 'fig4': 4.0e-3}
 CONTACT_SPEED = 90.0
+#: The paper's grids, each a file config/<name>.yaml.
+GRID_TABLES = ('table3', 'table5')
 
 
 def config_dir() -> Path:
@@ -37,10 +40,15 @@ class BaseChange:
     overrides: tuple[str, ...] = ()
 
     @classmethod
-    def checked(cls, config_file: str | None, overrides: Sequence[str]) -> 'BaseChange':
-        """The change, after reporting a bad file or value (ConfigError) before any run."""
+    def checked(cls, config_file: str | None, overrides: Sequence[str],
+                tables: Sequence[str] = ()) -> 'BaseChange':
+        """The change, after reporting a bad file or value (ConfigError) before any run,
+        also as applied to each grid of ``tables``."""
         load_config(config_file, overrides)
-        return cls(config_file, tuple(overrides))
+        change = cls(config_file, tuple(overrides))
+        for table in tables:
+            grid_configs(table, change)
+        return change
 
 
 def case_label(config: Mapping[str, Any]) -> dict[str, float]:
@@ -50,16 +58,31 @@ def case_label(config: Mapping[str, Any]) -> dict[str, float]:
             'stiffness_ratio': float(config['transition.stiffness_ratio'])}
 
 
+def _refuse_cell_keys(table: str, spec: GridSpec, overrides: Mapping[str, Any]) -> None:
+    """A --set of a key every cell sets itself would be silently overridden: refuse it."""
+    derived = {'solver.distance': 'vehicle.speed * run.duration'} if 'duration' in spec.run else {}
+    for key in overrides:
+        if key in spec.axes or key in derived:
+            how = f'{key} = {derived[key]}' if key in derived else f'{key} is one of its axes'
+            raise ConfigError(f'--set {key}: the {table} grid sets it in every cell ({how}; '
+                              f'axes: {", ".join(spec.axes)}): change config/{table}.yaml instead')
+
+
 def grid_configs(table: str, change: BaseChange = BaseChange()) -> tuple[list[dict], list[dict]]:
     """The cases of a paper grid (amplitude, speed, stiffness ratio) and their configurations."""
+    if table not in GRID_TABLES:
+        raise ConfigError(f'unknown grid {clip(table)!r}: known grids are {", ".join(GRID_TABLES)}')
     path = config_dir() / f'{table}.yaml'
     spec = load_grid(path)
     layout = {k.removeprefix('config.'): v for k, v in read_yaml(path).items()
               if k.startswith('config.')}
     user = read_yaml(change.config_file) if change.config_file else {}
-    base = {**spec.config, **user, **layout, **dict(map(parse_override, change.overrides))}
-    spec = GridSpec(validate(base), spec.axes, spec.run)
+    overrides = dict(map(parse_override, change.overrides))
+    _refuse_cell_keys(table, spec, overrides)
+    spec = GridSpec(validate({**spec.config, **user, **layout, **overrides}), spec.axes, spec.run)
     configs = [config for _, config in spec.cases()]
+    for config in configs:
+        check_analysis_window(config)
     return [case_label(c) for c in configs], configs
 
 

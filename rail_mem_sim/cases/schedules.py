@@ -14,14 +14,15 @@ A schedule file (YAML) has a ``name``/``description`` and one of
 """
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from rail_mem_sim.cases.grids import grid_configs
-from rail_mem_sim.model.params import DISCRETISATION_KEYS, ConfigError, flatten
+from rail_mem_sim.model.params import (DISCRETISATION_KEYS, SCHEMA, ConfigError, check_values,
+                                       flatten, load_yaml, shown, validate)
 from rail_mem_sim.paths import share_path
 
 _TOP_KEYS = {'name', 'description', 'grid', 'cases', 'steps', 'initial', 'reset_first', 'until_finished'}
@@ -75,14 +76,28 @@ def resolve(name_or_path: str) -> Path:
     return candidate
 
 
-def _values(raw: Any, where: str) -> dict[str, Any]:
+def _values(raw: Any, where: str, key: str = 'set') -> dict[str, Any]:
+    """A mapping of parameter values, each model parameter checked (``70`` -> ``70.0``)."""
     if not isinstance(raw, Mapping):
-        raise ConfigError(f'{where}: "set" must be a mapping of parameter names to values')
-    return flatten(raw)
+        raise ConfigError(f'{where}: "{key}" must be a mapping of parameter names to values, '
+                          f'found {shown(raw)}')
+    try:
+        return check_values(flatten(raw))
+    except ConfigError as err:
+        raise ConfigError(f'{where}: {err}') from None
 
 
-def _grid_cases(table: str) -> tuple[list[Case], dict[str, Any]]:
-    labels, configs = grid_configs(table)
+def _items(raw: Any, where: str) -> list:
+    if not isinstance(raw, list):
+        raise ConfigError(f'{where} must be a list, found {shown(raw)}')
+    return raw
+
+
+def _grid_cases(table: str, where: str) -> tuple[list[Case], dict[str, Any]]:
+    try:
+        labels, configs = grid_configs(table)
+    except ConfigError as err:
+        raise ConfigError(f'{where}: {err}') from None
     # The discretisation is read-only in sim_node: a case must agree with the node on it.
     cases = [Case(dict(label), {k: v for k, v in cfg.items() if k not in DISCRETISATION_KEYS})
              for label, cfg in zip(labels, configs, strict=True)]
@@ -90,44 +105,95 @@ def _grid_cases(table: str) -> tuple[list[Case], dict[str, Any]]:
     return cases, fixed
 
 
-def _steps(raw: Any) -> list[Step]:
-    steps = []
-    for i, item in enumerate(raw or [], start=1):
-        where = f'step {i}'
-        if not isinstance(item, Mapping) or ('at_time' in item) == ('at_distance' in item):
-            raise ConfigError(f'{where}: give exactly one of at_time [s] or at_distance [m], and set')
-        at = float(item.get('at_time', item.get('at_distance')))
-        if not at >= 0.0:
-            raise ConfigError(f'{where}: {at!r} must be a number >= 0')
-        key = 'at_time' if 'at_time' in item else 'at_distance'
-        steps.append(Step(_values(item.get('set'), where), **{key: at}))
-    return steps
+def _trigger(item: Any, where: str) -> dict[str, float]:
+    """The one trigger of a step: ``at_time`` (s) or ``at_distance`` (m), a number >= 0."""
+    keys = [k for k in ('at_time', 'at_distance') if isinstance(item, Mapping) and k in item]
+    if len(keys) != 1:
+        raise ConfigError(f'{where}: give exactly one of at_time [s] or at_distance [m], and set')
+    value = item[keys[0]]
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+            or not (math.isfinite(value) and value >= 0.0)):
+        unit = 's' if keys[0] == 'at_time' else 'm'
+        raise ConfigError(f'{where}: {keys[0]}={shown(value)} must be a number >= 0 ({unit})')
+    return {keys[0]: float(value)}
 
 
-def load_schedule(name_or_path: str) -> Schedule:
-    """Read and check a schedule; ConfigError/OSError name the problem."""
-    path = resolve(name_or_path)
-    with open(path, encoding='utf-8') as fh:
-        raw = yaml.safe_load(fh) or {}
+def _steps(raw: Any, where: str) -> list[Step]:
+    return [Step(_values(item.get('set'), f'{where}: step {i}'), **_trigger(item, f'{where}: step {i}'))
+            for i, item in enumerate(_items(raw, f'{where}: steps'), start=1)]
+
+
+def _run_config(initial: Mapping[str, Any], run: Mapping[str, Any] | None,
+                where: str) -> dict[str, Any] | None:
+    """The configuration the steps run in, when known: ``run`` and/or ``initial`` setting
+    ``solver.distance``."""
+    model = {k: v for k, v in initial.items() if k in SCHEMA}
+    if run is None and 'solver.distance' not in model:
+        return None
+    try:
+        return validate({**(run or {}), **model})
+    except ConfigError as err:
+        raise ConfigError(f'{where}: initial: {err}') from None
+
+
+def _check_reach(steps: list[Step], run: Mapping[str, Any], where: str) -> None:
+    """A step the run never reaches would be reported applied for nothing: refuse it."""
+    distance = run['solver.distance']
+    # The speed stays between the slowest and the fastest target: the run lasts at most this.
+    slowest = min([run['vehicle.speed']] + [s.values['vehicle.speed'] for s in steps
+                                            if 'vehicle.speed' in s.values])
+    for i, step in enumerate(steps, start=1):
+        if step.at_distance is not None and step.at_distance > distance:
+            raise ConfigError(f'{where}: step {i}: at_distance={step.at_distance:g} m is beyond '
+                              f'the run: allowed 0 to {distance:g} m (solver.distance)')
+        if step.at_time is not None and step.at_time > distance / slowest:
+            raise ConfigError(f'{where}: step {i}: at_time={step.at_time:g} s is after the run '
+                              f'ends: allowed 0 to {distance / slowest:.4g} s (solver.distance '
+                              f'{distance:g} m at the slowest speed, {slowest:g} m/s)')
+
+
+def _flag(raw: Mapping[str, Any], key: str, where: str) -> bool:
+    value = raw.get(key, True)
+    if not isinstance(value, bool):
+        raise ConfigError(f'{where}: {key}={shown(value)} must be true or false')
+    return value
+
+
+def _read(path: Path) -> Mapping[str, Any]:
+    raw = load_yaml(path) or {}
     if not isinstance(raw, Mapping):
-        raise ConfigError(f'{path}: expected a mapping at the top level')
-    unknown = sorted(set(raw) - _TOP_KEYS)
+        raise ConfigError(f'{path}: expected a mapping at the top level, found {shown(raw)}')
+    unknown = sorted(map(str, set(raw) - _TOP_KEYS))
     if unknown:
-        raise ConfigError(f'{path}: unknown key {unknown[0]!r}; allowed: {", ".join(sorted(_TOP_KEYS))}')
+        raise ConfigError(f'{path}: unknown key {shown(unknown[0])}; allowed: {", ".join(sorted(_TOP_KEYS))}')
     kinds = [k for k in ('grid', 'cases', 'steps') if k in raw]
     if len(kinds) != 1:
         raise ConfigError(f'{path}: give exactly one of grid, cases or steps (found {kinds or "none"})')
+    return raw
+
+
+def load_schedule(name_or_path: str, run: Mapping[str, Any] | None = None) -> Schedule:
+    """Read and check a schedule; ConfigError (naming the file and the key) or OSError.
+
+    ``run`` is the configuration the schedule will drive (e.g. sim_node's), when the caller
+    knows it; with it, or with ``solver.distance`` in ``initial``, a step at a distance or
+    time the run never reaches is refused.
+    """
+    path = resolve(name_or_path)
+    raw = _read(path)
     name = str(raw.get('name', path.stem))
-    initial = _values(raw.get('initial', {}), 'initial')
+    initial = _values(raw.get('initial', {}), str(path), 'initial')
     if 'grid' in raw:
-        cases, fixed = _grid_cases(str(raw['grid']))
+        cases, fixed = _grid_cases(str(raw['grid']), str(path))
         return Schedule(name, cases=cases, initial=initial, fixed=fixed)
     if 'cases' in raw:
-        sets = [_values(c.get('set') if isinstance(c, Mapping) else None, f'case {i}')
-                for i, c in enumerate(raw['cases'] or [], start=1)]
-        cases = [Case(values, values) for values in sets]
-        return Schedule(name, cases=cases, initial=initial)
-    return Schedule(name, steps=_steps(raw['steps']), initial=initial,
-                    reset_first=bool(raw.get('reset_first', True)),
-                    until_finished=bool(raw.get('until_finished', True)))
-
+        sets = [_values(c.get('set') if isinstance(c, Mapping) else c, f'{path}: case {i}')
+                for i, c in enumerate(_items(raw['cases'], f'{path}: cases'), start=1)]
+        return Schedule(name, cases=[Case(values, values) for values in sets], initial=initial)
+    steps = _steps(raw['steps'], str(path))
+    config = _run_config(initial, run, str(path))
+    if config is not None:
+        _check_reach(steps, config, str(path))
+    return Schedule(name, steps=steps, initial=initial,
+                    reset_first=_flag(raw, 'reset_first', str(path)),
+                    until_finished=_flag(raw, 'until_finished', str(path)))
