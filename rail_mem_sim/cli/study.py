@@ -7,8 +7,9 @@ Commands
 ``table5``   the paper's Table 5 grid (stiffness transition at 90 m/s), model beside paper.
 ``figures``  PNG plots in the manner of the paper's Figures 3-7.
 
-Progress goes to stderr, results to stdout; a bad input ends with a one-line message and a
-non-zero exit code.
+Progress goes to stderr, results to stdout; a bad input ends with a one-line message
+(``rail-mem-study: error: ...``) and exit code 2 before any run; a legal but dubious one is
+said once as ``rail-mem-study: warning: ...`` and runs.
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ import json
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Sequence
 
@@ -24,7 +26,7 @@ import numpy as np
 
 from rail_mem_sim.cases.grids import (CONTACT_AMPLITUDES, BaseChange, contact_comparison_configs,
                                       grid_configs)
-from rail_mem_sim.model.params import ConfigError, load_config
+from rail_mem_sim.model.params import ConfigError, ConfigWarning, check_analysis_window, load_config
 from rail_mem_sim.progress import ProgressBar
 from rail_mem_sim.report import tables
 from rail_mem_sim.study.record import RunRecord
@@ -33,8 +35,16 @@ from rail_mem_sim.study.runner import TIMESERIES_COLUMNS, plain, run_cases, simu
 PROG = "rail-mem-study"
 
 
+def _output_path(path: str | None) -> None:
+    """Refuse an output file whose folder does not exist before the run, not after it."""
+    if path and not Path(path).resolve().parent.is_dir():
+        raise ConfigError(f"{path}: its folder {Path(path).resolve().parent} does not exist")
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     config = load_config(args.config, args.set)
+    check_analysis_window(config)
+    _output_path(args.timeseries)
     fields = [f for _, f in TIMESERIES_COLUMNS] if args.timeseries else []
     bar = ProgressBar(config["solver.distance"], "run")
     record, model = simulate(config, fields, progress=bar.update)
@@ -68,7 +78,9 @@ def run_table(table: str, change: BaseChange, jobs: int,
 
 
 def cmd_table(args: argparse.Namespace) -> int:
-    cells, _, wall = run_table(args.command, BaseChange.checked(args.config, args.set), args.jobs)
+    _output_path(args.json)
+    change = BaseChange.checked(args.config, args.set, (args.command,))
+    cells, _, wall = run_table(args.command, change, args.jobs)
     column = "speed_m_s" if args.command == "table3" else "stiffness_ratio"
     print(tables.to_markdown(cells, column))
     print(f"{args.command}: {len(cells)} cases on {args.jobs} process(es) in {wall:.1f} s",
@@ -145,7 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def cmd_figures(args: argparse.Namespace) -> int:
     from rail_mem_sim.report import figures  # matplotlib only when figures are asked for
-    out, change = Path(args.out), BaseChange.checked(args.config, args.set)
+    out, change = Path(args.out), BaseChange.checked(args.config, args.set, ("table3", "table5"))
     out.mkdir(parents=True, exist_ok=True)
     runs = run_cases(contact_comparison_configs(change), args.jobs, "figures 3-4",
                      ("time", "rail_deflection_contact", "in_contact"))
@@ -161,11 +173,28 @@ def cmd_figures(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warning_printer(default):
+    """Each distinct ConfigWarning once as ``rail-mem-study: warning: ...`` (a grid's cells
+    share their warnings); other warnings as ``default`` shows them."""
+    seen: set[str] = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if not issubclass(category, ConfigWarning):
+            return default(message, category, filename, lineno, file, line)
+        if str(message) not in seen:
+            seen.add(str(message))
+            print(f"{PROG}: warning: {message}", file=sys.stderr)
+    return show
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``rail-mem-study``; returns the exit code."""
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", ConfigWarning)
+            warnings.showwarning = _warning_printer(warnings.showwarning)
+            return args.func(args)
     except ConfigError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
     except OSError as exc:
