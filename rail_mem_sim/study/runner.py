@@ -1,9 +1,8 @@
-"""Run validated configurations through the model, one case or a grid over processes."""
+"""Run validated configurations through the model, one case or a grid on the engine."""
 from __future__ import annotations
 
 import functools
 import math
-import multiprocessing
 import time
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -14,6 +13,7 @@ from rail_mem_sim.model.jumps import summarize
 from rail_mem_sim.model.params import analysis_layout
 from rail_mem_sim.model.solver import TrackVehicleModel
 from rail_mem_sim.progress import ProgressBar
+from rail_mem_sim.study.engine import Engine, scheduler_address
 from rail_mem_sim.study.record import RunRecord
 
 #: Steps per call of ``advance``: long enough to keep Python overhead small, short enough
@@ -96,23 +96,28 @@ def write_timeseries(path: str | Path, arrays: Mapping[str, np.ndarray]) -> None
 
 def run_cases(configs: Sequence[Mapping[str, Any]], jobs: int, label: str,
               fields: Sequence[str] = ()) -> list[RunRecord]:
-    """The record of each case, in order, over ``jobs`` processes."""
+    """The record of each case, in order, on the engine (:mod:`.engine`).
+
+    ``jobs`` > 1 runs on a local Dask cluster of that many worker processes; with a scheduler
+    in ``DASK_SCHEDULER_ADDRESS`` the cases run on that cluster whatever ``jobs`` says; else
+    they run one after the other in this process. A case that raises stops the run with its
+    exception, as a single ``run`` would.
+    """
     bar = ProgressBar(len(configs), label)
     bar.update(0)
     work = functools.partial(_case_record, tuple(fields))
-    records: list[RunRecord] = []
-    if jobs <= 1:
-        outputs = map(work, configs)
-    else:
-        pool = multiprocessing.get_context('fork').Pool(min(jobs, len(configs)))
-        outputs = pool.imap(work, configs)
+    records: list[RunRecord] = [None] * len(configs)  # type: ignore[list-item]
     try:
-        for record in outputs:
-            records.append(record)
-            bar.update(len(records))
+        if jobs <= 1 and scheduler_address() is None:
+            for i, config in enumerate(configs):
+                records[i] = work(config)
+                bar.update(i + 1)
+        else:
+            with Engine(workers=min(jobs, len(configs))) as engine:
+                for done, (i, future) in enumerate(engine.as_completed(work, configs), 1):
+                    records[i] = future.result()
+                    bar.update(done)
     finally:
-        if jobs > 1:
-            pool.terminate()
         bar.close()
     return records
 
