@@ -1,0 +1,188 @@
+"""``rail-mem-study sweep`` and ``sweep-report``: parameter sweeps and Monte Carlo on Dask.
+
+``sweep SPEC.yaml --out DIR`` validates every case of the sweep file, then runs the cases DIR
+does not hold yet on a local Dask cluster (one worker per core) or, with ``--scheduler`` or
+DASK_SCHEDULER_ADDRESS, on that cluster; rows go to a Parquet dataset under DIR/cases as
+cases finish. Rerunning the same command resumes. ``sweep-report DIR`` writes tables and
+plots of any summary field against one or two axes (docs/SWEEPS.md).
+
+Exit codes: 0 every case ran, 1 the sweep finished with failed cases (stored with their
+error), 2 bad input (nothing ran), 130 interrupted (rerun to resume).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from rail_mem_sim.model.params import ConfigError, ConfigWarning
+from rail_mem_sim.progress import ProgressBar
+from rail_mem_sim.report import sweeps as report
+from rail_mem_sim.study import sweep
+from rail_mem_sim.study.engine import SCHEDULER_ENV, Engine
+
+PROG = 'rail-mem-study'
+
+
+class SweepProgress(ProgressBar):
+    """The bar plus cases done and failed, the rate and the time left."""
+
+    def __init__(self, total: int, label: str) -> None:
+        super().__init__(total, label)
+        self.done = self.failed = 0
+
+    def row(self, row: Mapping[str, Any]) -> None:
+        self.done += 1
+        self.failed += row['status'] != sweep.OK
+        self.update(self.done)
+
+    def _text(self, fraction: float, now: float) -> str:
+        rate = self.done / max(now - self.start, 1e-9)
+        left = (self.total - self.done) / rate if rate > 0 else float('inf')
+        return (f'{super()._text(fraction, now)}  {self.done}/{int(self.total)} done, '
+                f'{self.failed} failed, {rate:.2f} cases/s, {left:.0f} s left')
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be at least 1, got {value}')
+    return value
+
+
+def _expand(spec_path: str) -> tuple[sweep.SweepSpec, list[sweep.Case]]:
+    """Every case validated, each distinct ConfigWarning said once."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always', ConfigWarning)
+        spec = sweep.load_spec(spec_path)
+        cases = sweep.expand(spec)
+    for text in dict.fromkeys(str(w.message) for w in caught
+                              if issubclass(w.category, ConfigWarning)):
+        print(f'{PROG}: warning: {text}', file=sys.stderr)
+    return spec, cases
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    spec, cases = _expand(args.spec)
+    sweep.check_same_sweep(args.out, spec)
+    stored = set(sweep.read_keys(args.out))
+    todo = sum(c.key not in stored for c in cases)
+    print(f'sweep: {len(cases)} cases ({spec.mode} over {", ".join(spec.axes)}), '
+          f'{len(cases) - todo} stored in {args.out}, {todo} to run', file=sys.stderr)
+    if args.dry_run or todo == 0:
+        return 0
+    with sweep.ResultStore(args.out, meta=sweep.sweep_meta(spec, cases)) as store:
+        with Engine(args.scheduler, args.workers) as engine:
+            print(f'sweep: on {engine.where()}', file=sys.stderr)
+            bar = SweepProgress(todo, 'sweep')
+            t0 = time.perf_counter()
+            try:
+                result = sweep.run_sweep(cases, store, engine, bar.row)
+            finally:
+                bar.close()
+                print(f'sweep: {bar.done} case(s) run in {time.perf_counter() - t0:.1f} s, '
+                      f'{bar.failed} failed; {len(store.keys)} of {len(cases)} stored in '
+                      f'{args.out}', file=sys.stderr)
+    if result.failed:
+        print(f'{PROG}: {result.failed} case(s) failed (status "failed", their error in '
+              f'the "error" column)', file=sys.stderr)
+    return 1 if result.failed else 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    meta = sweep.read_meta(args.dir)
+    rows = sweep.read_rows(args.dir)
+    if not rows:
+        raise ConfigError(f'{args.dir}: no case is stored yet')
+    axes, defaults = list(meta['axes']), meta.get('report', {})
+    if args.x:
+        x, y = args.x, args.y
+    else:
+        x = defaults.get('x') or axes[0]
+        y = args.y or defaults.get('y') or next((a for a in axes[1:] if a != x), None)
+    field = args.field or defaults.get('field') or 'daf'
+    fields = report.numeric_fields(rows)
+    for name, value in (('--x', x), ('--y', y)):
+        if value is not None and value not in rows[0]:
+            raise ConfigError(f'{name} {value}: not a column of {args.dir}; axes: '
+                              f'{", ".join(axes)}')
+    if field not in fields:
+        raise ConfigError(f'--field {field}: not a field of {args.dir}: known fields are '
+                          f'{", ".join(fields)}')
+    agg = report.aggregate(rows, field, x, y, args.stat)
+    if args.out:
+        print(report.write(agg, args.out))
+    else:
+        print(report.to_markdown(agg))
+    return 0
+
+
+def _out_file(text: str) -> str:
+    if Path(text).suffix.lower() not in ('.md', '.csv', '.png'):
+        raise argparse.ArgumentTypeError(f'{text}: expected a .md, .csv or .png file')
+    if not Path(text).resolve().parent.is_dir():
+        raise argparse.ArgumentTypeError(f'{text}: its folder does not exist')
+    return text
+
+
+def add_commands(subparsers: Any) -> None:
+    """Add ``sweep`` and ``sweep-report`` to ``rail-mem-study``'s sub-command parsers."""
+    p = subparsers.add_parser(
+        'sweep', help='a parameter sweep or Monte Carlo study on Dask, results to Parquet',
+        description='Run every case of a sweep file (base configuration, axes crossed or '
+        'zipped) on Dask and store one row per case in a Parquet dataset under DIR/cases. '
+        'Every case is validated before anything runs; rerunning the same command runs only '
+        'the cases DIR lacks. Exit 0: all ran; 1: some failed (stored with their error); '
+        '2: bad input; 130: interrupted.')
+    p.add_argument('spec', metavar='SPEC.yaml', help='sweep file (see config/sweeps/)')
+    p.add_argument('--out', metavar='DIR', required=True, help='results folder (created)')
+    p.add_argument('--scheduler', metavar='tcp://HOST:PORT',
+                   help=f'run on this Dask scheduler (default: ${SCHEDULER_ENV}, else a local '
+                   'cluster on this machine)')
+    p.add_argument('--workers', type=_positive, metavar='N',
+                   help='worker processes of the local cluster (default: one per core)')
+    p.add_argument('--dry-run', action='store_true',
+                   help='validate the cases and say how many are stored, run nothing')
+    p.set_defaults(func=cmd_sweep)
+
+    p = subparsers.add_parser(
+        'sweep-report', help='tables and plots of a stored sweep',
+        description='Reduce a summary field of the stored cases (mean over the axes not '
+        'shown, e.g. seeds) to one value per point of one or two axes; Markdown on stdout, '
+        f'or a .md, .csv or .png file. --field {report.JUMP_PROBABILITY} is the share of '
+        'cases with loss of contact (jump_count > 0).')
+    p.add_argument('dir', metavar='DIR', help='folder of a sweep (its --out)')
+    p.add_argument('--field', help="summary field (default: the sweep file's report.field, "
+                   'else daf)')
+    p.add_argument('--x', metavar='KEY', help='axis along the rows (default: the first axis)')
+    p.add_argument('--y', metavar='KEY', help='axis along the columns (default: the second '
+                   'axis when --x is not given)')
+    p.add_argument('--stat', choices=report.STATS, default='mean',
+                   help='how the cases at a point are reduced (default: mean)')
+    p.add_argument('--out', metavar='FILE', type=_out_file,
+                   help='write FILE.md, FILE.csv or FILE.png instead of Markdown on stdout')
+    p.set_defaults(func=cmd_report)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``sweep`` and ``sweep-report`` alone (``python -m rail_mem_sim.cli.sweep``)."""
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n')[0])
+    add_commands(parser.add_subparsers(dest='command', required=True, metavar='COMMAND'))
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        print(f'{PROG}: error: {exc}', file=sys.stderr)
+    except OSError as exc:
+        print(f'{PROG}: error: {exc.filename or ""}: {exc.strerror or exc}', file=sys.stderr)
+    except KeyboardInterrupt:
+        print(f'{PROG}: interrupted: rerun the same command to resume', file=sys.stderr)
+        return 130
+    return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
