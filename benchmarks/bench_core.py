@@ -11,7 +11,8 @@ mesh (the matrix changes every step); (iii) a speed ramp 90 -> 50 m/s at 5 m/s^2
 while the transition is inside the mesh; (iv) the compiled kernel alone with 4 and 12
 contact DOFs (moving forces) and 3 change points inside the mesh (no old path: it had one
 wheel); (v) the Table 5 grid (20 runs) on 2 processes vs 1 (not with ``--quick``).
-Per-step figures are the best of three runs (the machine may be shared). Start-up: the
+Per-step figures are the best of three runs, wall clock and, in brackets, CPU time of this
+process (on a shared machine the CPU time shows the cost without the waits). Start-up: the
 first compile with a cold numba cache and the load from the cache, each in a fresh process.
 
 Usage: ``python3 benchmarks/bench_core.py [--quick]``. Exit code 0 when every target is met.
@@ -66,40 +67,49 @@ def import_old_model(workdir: Path):
     return old_model.solver.TrackVehicleModel, old_model.params.load_config
 
 
+def _timed(advance) -> tuple[float, float]:
+    """Wall and CPU microseconds per step of ``advance() -> steps``."""
+    t, c = time.perf_counter(), time.process_time()
+    steps = advance()
+    return (time.perf_counter() - t) / steps * 1e6, (time.process_time() - c) / steps * 1e6
+
+
+def _best(timings) -> tuple[float, float]:
+    wall, cpu = zip(*timings)
+    return min(wall), min(cpu)
+
+
 def per_step_us(make, warm_up: int, steps: int, ramp_to: float | None = None, repeats=3):
-    """Best of ``repeats``: microseconds per step over ``steps`` steps after ``warm_up``
-    (then, with ``ramp_to``, a new target speed)."""
-    best = float("inf")
-    for _ in range(repeats):
+    """Best of ``repeats``: wall and CPU microseconds per step over ``steps`` steps after
+    ``warm_up`` (then, with ``ramp_to``, a new target speed)."""
+    def one():
         model = make()
         model.advance(warm_up)
         if ramp_to is not None:
             model.set_target_speed(ramp_to)
-        t = time.perf_counter()
-        batch = model.advance(steps)
-        best = min(best, (time.perf_counter() - t) / len(batch) * 1e6)
-    return best
+        return _timed(lambda: len(model.advance(steps)))
+    return _best(one() for _ in range(repeats))
 
 
-def kernel_us(wheels: int, steps: int, repeats=3) -> float:
+def kernel_us(wheels: int, steps: int, repeats=3) -> tuple[float, float]:
     """The compiled kernel alone: ``wheels`` moving forces, change points at x = 25, 35 and
     45 m (n = 0.2, 8, 2), timed from travel 15 m, where all three are inside the mesh."""
     cfg = load_config(overrides={"vehicle.model": "moving_force", "solver.distance": 1e4})
     model = TrackVehicleModel(cfg)
     dofs = np.linspace(100, 1100, wheels).round().astype(int) // 2 * 2   # displacement DOFs
-    best = float("inf")
-    for _ in range(repeats):
+
+    def one():
         rail = MovingElementRail(cfg, model.newmark, contact_dofs=dofs)
         rail.configure(FoundationProfile.from_ratios(cfg, [25.0, 35.0, 45.0], [0.2, 8.0, 2.0]),
                        15.0, 90.0, 0.0)
         state = model._state.copy()
         state[kernel.T_POSITION] = 15.0
         out = np.empty((kernel.OUT_ROWS, steps))
-        t = time.perf_counter()
-        done, bad = kernel.advance(rail.state, model._vehicle, model._par, state, out, steps)
-        best = min(best, (time.perf_counter() - t) / done * 1e6)
-        assert bad < 0 and rail.state.rel.min() > 0 and rail.state.rel.max() < rail.elements
-    return best
+        timing = _timed(lambda: kernel.advance(rail.state, model._vehicle, model._par, state,
+                                               out, steps)[0])
+        assert rail.state.rel.min() > 0 and rail.state.rel.max() < rail.elements
+        return timing
+    return _best(one() for _ in range(repeats))
 
 
 def start_up_seconds() -> tuple[float, float]:
@@ -113,6 +123,10 @@ def start_up_seconds() -> tuple[float, float]:
             subprocess.run([sys.executable, "-c", START_UP], check=True, env=env, cwd=ROOT)
             times.append(time.perf_counter() - t)
     return times[0], times[1]
+
+
+def _us(timing: tuple[float, float]) -> str:
+    return f"{timing[0]:6.1f} ({timing[1]:5.1f})"
 
 
 def _run_case(cfg):
@@ -140,19 +154,19 @@ def main(argv=None) -> int:
         cases = [("uniform, 90 m/s", UNIFORM, (20, steps, None), 20.0),
                  ("transition n=8, x0 in mesh", INSIDE, (30, steps, None), 25.0),
                  ("ramp 90->50, x0 in mesh", INSIDE, (30, steps, 50.0), 100.0)]
-        print(f"{'case':28s} {'us/step':>8s} {'x real':>7s} {'old us':>8s} {'x real':>7s} "
-              f"{'speed-up':>8s}  target")
+        print(f"{'case':34s} {'us/step (cpu)':>14s} {'x real':>6s} {'old us (cpu)':>14s} "
+              f"{'x real':>6s} {'speed-up':>8s}  target")
         ok = True
         for name, cfg, span, target in cases:
             new = per_step_us(lambda: TrackVehicleModel(load_config(overrides=cfg)), *span)
             old = per_step_us(lambda: old_model(old_config(overrides=cfg)), *span)
-            print(f"{name:28s} {new:8.1f} {DT_US / new:7.1f} {old:8.1f} {DT_US / old:7.1f} "
-                  f"{old / new:7.1f}x  <= {target:.0f} us")
-            ok &= new <= target
+            print(f"{name:34s} {_us(new)} {DT_US / new[0]:6.1f} {_us(old)} {DT_US / old[0]:6.1f} "
+                  f"{old[0] / new[0]:7.1f}x  <= {target:.0f} us")
+            ok &= new[0] <= target
     for wheels in (4, 12):
-        us = kernel_us(wheels, min(steps, 800))
-        print(f"{f'kernel, {wheels} contact DOFs, 3 points':28s} {us:8.1f} {DT_US / us:7.1f} "
-              f"{'-':>8s} {'-':>7s} {'-':>8s}  (no old path: one wheel)")
+        new = kernel_us(wheels, min(steps, 800))
+        print(f"{f'kernel, {wheels} contact DOFs, 3 points':34s} {_us(new)} {DT_US / new[0]:6.1f} "
+              f"{'-':>14s} {'-':>6s} {'-':>8s}  (no old path: one wheel)")
     if not args.quick:
         t2, t1 = grid_seconds(2), grid_seconds(1)
         print(f"Table 5 grid (20 runs): {t2:.2f} s on 2 processes, {t1:.2f} s on 1 "

@@ -5,7 +5,7 @@ import pytest
 from rail_mem_sim.model import banded, kernel
 from rail_mem_sim.model.beam import MovingElementRail, partial_integral_polynomials
 from rail_mem_sim.model.foundation import FoundationProfile
-from rail_mem_sim.model.hermite import partial_integrals
+from rail_mem_sim.model.hermite import COEF
 from rail_mem_sim.model.newmark import NewmarkConstants
 from rail_mem_sim.model.params import load_config
 from rail_mem_sim.model.solver import TrackVehicleModel
@@ -21,6 +21,20 @@ CFG = load_config()
 POINTS, RATIOS = [-12.34, 3.05, 17.777], [0.2, 8.0, 2.0]
 
 
+_GAUSS_XI, _GAUSS_W = np.polynomial.legendre.leggauss(4)
+
+
+def partial_integrals(length, xi_a, xi_b):
+    """Reference ``int N^T N dr`` and ``int N^T N' dr`` over ``xi_a <= xi <= xi_b`` of an
+    element: four-point Gauss quadrature, exact for these polynomials of degree <= 6."""
+    half = 0.5 * (xi_b - xi_a)
+    powers = (xi_a + half * (_GAUSS_XI + 1.0))[:, None] ** np.arange(4)
+    derivative = np.zeros_like(COEF)
+    derivative[:, :-1] = COEF[:, 1:] * np.arange(1, 4)
+    n, dn, w = powers @ COEF.T, powers @ derivative.T, half * _GAUSS_W
+    return length * (n.T * w) @ n, (n.T * w) @ dn
+
+
 def _relative_error(x, reference):
     return np.max(np.abs(x - reference)) / np.max(np.abs(reference))
 
@@ -34,17 +48,17 @@ def _rail(contact_dofs=(400, 600, 880)):
 
 def _dense(rail, position, speed, accel):
     """Dense effective and damping matrices by Gauss quadrature on every foundation piece."""
-    i, m, nm, l = rail.integrals, rail.mass_per_length, rail.newmark, rail.element_length
+    i, m, nm, length = rail.integrals, rail.mass_per_length, rail.newmark, rail.element_length
     profile = FoundationProfile.from_ratios(CFG, POINTS, RATIOS)
     a, c = np.zeros((rail.n_dof, rail.n_dof)), np.zeros((rail.n_dof, rail.n_dof))
     for e in range(rail.elements):
         r0 = rail.nodes[e]
-        cuts = sorted({0.0, 1.0} | {(x - position - r0) / l for x in profile.points
-                                    if 0.0 < (x - position - r0) / l < 1.0})
+        cuts = sorted({0.0, 1.0} | {(x - position - r0) / length for x in profile.points
+                                    if 0.0 < (x - position - r0) / length < 1.0})
         k_nn = c_nn = c_ndn = 0.0
         for lo, hi in zip(cuts[:-1], cuts[1:]):
-            seg = np.searchsorted(profile.points, position + r0 + 0.5 * (lo + hi) * l)
-            nn, ndn = partial_integrals(l, lo, hi)
+            seg = np.searchsorted(profile.points, position + r0 + 0.5 * (lo + hi) * length)
+            nn, ndn = partial_integrals(length, lo, hi)
             k_nn = k_nn + profile.stiffness[seg] * nn
             c_nn, c_ndn = c_nn + profile.damping[seg] * nn, c_ndn + profile.damping[seg] * ndn
         damp = c_nn - 2.0 * m * speed * i["NdN"]

@@ -20,12 +20,13 @@ from .foundation import FoundationProfile, phase
 from .hermite import COEF, element_integrals
 from .newmark import NewmarkConstants
 
+
 def partial_integral_polynomials(length: float) -> tuple[np.ndarray, np.ndarray]:
     """Coefficients ``(7, 4, 4)`` of ``xi0**1 .. xi0**7`` in ``int N^T N dr`` and
     ``int N^T N' dr`` over the part ``0 <= xi <= xi0`` of an element (exact polynomials).
 
-    Lets the element holding the transition be re-integrated with one small product per step
-    instead of a quadrature.
+    Lets an element holding change points be integrated piecewise with a few products per
+    step instead of a quadrature (:func:`~.foundation.element_foundation`).
     """
     deriv = COEF[:, 1:] * np.arange(1, COEF.shape[1])          # d/dxi, degree 2
     nn = np.zeros((2 * COEF.shape[1] - 1, 4, 4))

@@ -24,9 +24,6 @@ COEF = np.array([
     [0.0, 0.0, -1.0, 1.0],
 ])
 
-_GAUSS_XI, _GAUSS_W = np.polynomial.legendre.leggauss(4)  # exact to degree 7 on each part
-
-
 def _derivative(coef: np.ndarray) -> np.ndarray:
     """Coefficients of d/dxi of each row polynomial (same length, padded with zero)."""
     k = np.arange(1, coef.shape[1])
@@ -63,19 +60,3 @@ def element_integrals(length: float) -> dict[str, np.ndarray]:
         "ddNddN": _product_integral(_D2, _D2) / length**3,
     }
 
-
-def partial_integrals(length: float, xi_a: float, xi_b: float) -> tuple[np.ndarray, np.ndarray]:
-    """``int N^T N dr`` and ``int N^T N' dr`` over the part ``xi_a <= xi <= xi_b`` of an element.
-
-    Four-point Gauss quadrature on the part; exact because the integrands are polynomials of
-    degree at most 6. Used for the element that contains the stiffness transition.
-    """
-    half = 0.5 * (xi_b - xi_a)
-    xi = xi_a + half * (_GAUSS_XI + 1.0)
-    powers = xi[:, None] ** np.arange(4)
-    n = powers @ COEF.T                      # (gauss point, shape function)
-    dn = powers @ _D1.T
-    w = half * _GAUSS_W
-    nn = length * (n.T * w) @ n
-    ndn = (n.T * w) @ dn
-    return nn, ndn

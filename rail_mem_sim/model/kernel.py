@@ -25,10 +25,14 @@ assembled once; ``S0 = EI int N''^T N'' + c_a M + K_f + c_v C_f``, ``S1 = -2 m c
    response, the exact scalar contact law (Hertz or linear, :mod:`.contact`) on ``delta =
    delta_free - (g[c] - h_w) F``, and ``u = u_free + F g``.
 
-Why: a plain banded LU of 1202 unknowns with half-bandwidth 3 costs ~10 microseconds
-compiled, cheaper than the bookkeeping of fixed factors joined around the moving element, and
-exact for any number of change points and any speed history; restarting it at the first
-changed row halves the average cost while a change point crosses the mesh.
+Why this design: every case (uniform, one or many change points, constant speed or a ramp,
+one or many contact DOFs) takes the same path, exact to round-off, with no fallback. The
+no-pivot band LU of 1202 unknowns (half-bandwidth 3) costs ~15 us compiled and about half
+that on average when restarted at the first changed row while a change point crosses the
+mesh. Fixed factors joined at the moving element (the former twisted solve) could save at
+most that restart, and only for one change point at constant speed. The sweeps are
+latency-bound chains, so the free response and the unit responses are swept in pairs.
+Numba compiles the kernel on first use (about 30 s, then cached; see :mod:`._jit`).
 
 Sign conventions: displacements down +, contact force ``F >= 0`` pushes the rail down and the
 wheel up, indentation ``delta > 0`` is compression, irregularity up +. Units SI.

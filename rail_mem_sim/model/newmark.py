@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 
 @dataclass(frozen=True)
 class NewmarkConstants:
@@ -48,8 +46,3 @@ class NewmarkConstants:
         v = self.damping_scale * big_q - self.c_v * u
         return v, self.mass_scale * big_p - self.c_a * u - (4.0 / self.dt) * v
 
-    @staticmethod
-    def update_history(u_new: np.ndarray, big_p: np.ndarray, big_q: np.ndarray) -> None:
-        """Advance the scaled history in place to the new displacement ``u_new``."""
-        np.subtract(u_new, big_q, out=big_q)
-        np.subtract(big_q, big_p, out=big_p)
