@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import subprocess
+import threading
 
 import pytest
 
@@ -9,7 +10,10 @@ rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source
 
 from ros_harness import Probe, executable, start_node, stop  # noqa: E402
 
-from rail_mem_sim.cases.schedules import load_schedule  # noqa: E402
+from rail_mem_sim.cases.schedules import Schedule, load_schedule  # noqa: E402
+from rail_mem_sim.nodes.param_node import ParamNode  # noqa: E402
+import rclpy.executors  # noqa: E402
+import rclpy.node  # noqa: E402
 
 
 @pytest.fixture
@@ -68,6 +72,41 @@ def test_refused_value_ends_the_schedule_with_the_reason(probe, tmp_path):
         assert stop(sim) == 0
     assert done.returncode == 2
     assert 'vehicle.speed' in done.stderr and 'critical speed' in done.stderr
+
+
+def test_a_step_beyond_the_end_of_the_run_is_reported_not_applied(probe, tmp_path):
+    # sim_node's run is 30 m long; the schedule cannot know it, so only the run can tell.
+    schedule = tmp_path / 'beyond.yaml'
+    schedule.write_text('steps:\n  - at_distance: 10.0\n    set: {vehicle.speed: 70}\n'
+                        '  - at_distance: 50.0\n    set: {transition.stiffness_ratio: 4.0}\n')
+    code, stderr = _schedule_against_sim(probe, str(schedule), {'solver.distance': 30.0}, 30.0)
+    assert code == 5, stderr
+    assert 'step 1/2 at s=10 m applied' in stderr     # 70 from YAML sent as 70.0
+    assert 'step 2/2 at s=50 m not applied: run 1 finished at s=30.0 m' in stderr, stderr
+    assert 'step 2/2 at s=50 m applied' not in stderr
+    assert '1 of 2 steps not applied' in stderr
+
+
+def test_schedule_values_are_sent_with_the_schema_type():
+    # A plain node with a statically typed double, as rclpy declares it: 70 must arrive as 70.0.
+    rclpy.init()
+    target = rclpy.node.Node('float_target')
+    target.declare_parameter('vehicle.speed', 90.0)
+    executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(target)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    sender = ParamNode(Schedule('types'), 'float_target', wait_s=10.0, run_timeout_s=10.0)
+    try:
+        sender._spin_until(sender.params.services_are_ready, 10.0, 'float_target', 3)
+        sender.set_parameters({'vehicle.speed': 70})
+        assert target.get_parameter('vehicle.speed').value == 70.0
+    finally:
+        sender.destroy_node()
+        executor.shutdown()
+        target.destroy_node()
+        rclpy.shutdown()
+        spinner.join(timeout=5.0)
 
 
 def test_missing_simulator_is_reported():

@@ -9,8 +9,10 @@ A schedule (YAML, see config/schedules/) is either
   or ``at_distance`` (m of travel), with the parameters to ``set``.
 
 Changes go through sim_node's standard parameter services, so sim_node validates them; a
-refused value ends param_node with exit code 2 and sim_node's reason. sim_node never
-appearing ends it with exit code 3.
+value is sent with the type of its schema parameter (``vehicle.speed: 70`` as 70.0). A refused
+value ends param_node with exit code 2 and sim_node's reason. sim_node never appearing ends it
+with exit code 3, a run that does not end in time with 4, and a run that ends before a step's
+time or distance (the step not applied) with 5.
 """
 from __future__ import annotations
 
@@ -29,10 +31,11 @@ from rclpy.utilities import remove_ros_args
 from std_srvs.srv import SetBool, Trigger
 
 from rail_mem_sim.model.params import ConfigError
-from rail_mem_sim.cases.schedules import Schedule, load_schedule
+from rail_mem_sim.cases.schedules import Schedule, Step, load_schedule
+from rail_mem_sim.nodes.ros_params import schema_value
 from rail_mem_sim_msgs.msg import SimStatus
 
-EXIT_REFUSED, EXIT_NO_SIM, EXIT_TIMEOUT = 2, 3, 4
+EXIT_REFUSED, EXIT_NO_SIM, EXIT_TIMEOUT, EXIT_NOT_APPLIED = 2, 3, 4, 5
 
 
 class ScheduleError(RuntimeError):
@@ -86,7 +89,7 @@ class ParamNode(Node):
     # --- actions -----------------------------------------------------------------------------
     def set_parameters(self, values: dict[str, Any], quiet: bool = False) -> None:
         """Set parameters atomically on sim_node; a refusal ends the schedule."""
-        params = [Parameter(name, value=value) for name, value in values.items()]
+        params = [Parameter(name, value=schema_value(name, value)) for name, value in values.items()]
         result = self._call(self.params.set_parameters_atomically(params), 'set_parameters')
         outcome = result.result
         if not outcome.successful:
@@ -152,18 +155,33 @@ class ParamNode(Node):
             run_id = self.reset_and_run()
         else:
             run_id = self.status.run_id
+        total, missed = len(self.schedule.steps), []
         for index, step in enumerate(self.schedule.steps, start=1):
-            def reached() -> bool:
-                status = self.status
-                return (status.run_id != run_id or status.finished
-                        or (step.at_time is not None and status.sim_time >= step.at_time)
-                        or (step.at_distance is not None and status.distance >= step.at_distance))
-            self._spin_until(reached, self.run_timeout_s, f'step {index} ({step.when()})', EXIT_TIMEOUT)
+            self._spin_until(lambda: self._run_over(run_id) or _reached(step, self.status),
+                             self.run_timeout_s, f'step {index} ({step.when()})', EXIT_TIMEOUT)
+            if self._run_over(run_id):
+                missed.append(index)
+                self.get_logger().warning(f'step {index}/{total} at {step.when()} not applied: '
+                                          f'{self._where_it_ended(run_id)}')
+                continue
             self.set_parameters(step.values)
-            print(f'[param_node] step {index}/{len(self.schedule.steps)} at {step.when()} applied',
-                  file=sys.stderr)
+            print(f'[param_node] step {index}/{total} at {step.when()} applied', file=sys.stderr)
+        if missed:
+            raise ScheduleError(f'{len(missed)} of {total} steps not applied (step '
+                                f'{", ".join(map(str, missed))}): the run ended before them', EXIT_NOT_APPLIED)
         if self.schedule.until_finished:
             self.wait_finished(run_id)
+
+    def _run_over(self, run_id: int) -> bool:
+        """True once run ``run_id`` has finished or another run has replaced it."""
+        return self.status.run_id != run_id or self.status.finished
+
+    def _where_it_ended(self, run_id: int) -> str:
+        status = self.status
+        if status.run_id != run_id:
+            return f'run {run_id} was replaced by run {status.run_id} (a reset) before it'
+        return (f'run {run_id} finished at s={status.distance:.1f} m, t={status.sim_time:.3f} s '
+                f'(solver.distance {status.target_distance:g} m)')
 
     def run(self) -> None:
         self.wait_for_sim()
@@ -174,6 +192,13 @@ class ParamNode(Node):
         else:
             self.run_steps()
         print(f'[param_node] schedule {self.schedule.name} done', file=sys.stderr)
+
+
+def _reached(step: Step, status: SimStatus) -> bool:
+    """True once the run is at or beyond the step's time or distance."""
+    if step.at_time is not None:
+        return status.sim_time >= step.at_time
+    return status.distance >= step.at_distance
 
 
 def _parse(argv: list[str]) -> argparse.Namespace:

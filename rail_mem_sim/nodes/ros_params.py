@@ -6,14 +6,17 @@ defaults, ranges and descriptions of the ROS parameters all come from it.
 from __future__ import annotations
 
 import math
+import re
 from typing import Any, Iterable, Mapping
 
 import yaml
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter
 
-from rail_mem_sim.model.params import DISCRETISATION_KEYS, Parameter, iter_schema
+from rail_mem_sim.model.params import (DISCRETISATION_KEYS, SCHEMA, ConfigError, Parameter, iter_schema,
+                                       read_yaml, validate)
 
 _ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE,
               'int': ParameterType.PARAMETER_INTEGER,
@@ -52,10 +55,124 @@ def descriptor(p: Parameter) -> ParameterDescriptor:
     return desc
 
 
-def declare_model_parameters(node: Node, config: Mapping[str, Any]) -> None:
-    """Declare every schema parameter on ``node``, with ``config`` as the defaults."""
+def declare_model_parameters(node: Node, config: Mapping[str, Any]) -> dict[str, Any]:
+    """Declare every schema parameter on ``node``, with ``config`` as the defaults.
+
+    Overrides (``-p``, ``--params-file``) are checked by the schema, whose messages name the
+    value and the allowed range; an integer is accepted for a float (``vehicle.speed:=70``).
+    Returns the validated configuration; raises ConfigError.
+    """
     for p in iter_schema():
-        node.declare_parameter(p.name, config[p.name], descriptor(p))
+        declare_lenient(node, p.name, config[p.name])
+    validated = validate(model_values(node.get_parameters(list(SCHEMA))))
+    for p in iter_schema():
+        pin(node, descriptor(p), validated[p.name])
+    return validated
+
+
+def declare_lenient(node: Node, name: str, default: Any) -> Any:
+    """Declare ``name`` accepting an override of any type; returns the value to check and pin.
+
+    rclpy refuses an integer override of a double parameter at declaration (the integer trap,
+    ros2/rclcpp#979); declared dynamically typed first, the value can be checked here and
+    converted by :func:`pin`.
+    """
+    return node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
+
+
+def pin(node: Node, final: ParameterDescriptor, value: Any) -> None:
+    """Give a parameter declared by :func:`declare_lenient` its descriptor and value (70 -> 70.0).
+
+    Raises ConfigError naming the value and ``final.additional_constraints`` when they disagree.
+    """
+    value = as_declared_type(final.type, value)
+    if RosParameter.Type.from_parameter_value(value).value != final.type:
+        raise ConfigError(f'{final.name}={value!r} has the wrong type: {final.additional_constraints}')
+    try:
+        node.set_descriptor(final.name, final, RosParameter(final.name, value=value).get_parameter_value())
+    except InvalidParameterValueException:
+        raise ConfigError(f'{final.name}={value!r} is out of range: {final.additional_constraints}') from None
+
+
+def as_declared_type(ros_type: int, value: Any) -> Any:
+    """An integer as a float for a double parameter; any other value unchanged."""
+    if ros_type == ParameterType.PARAMETER_DOUBLE and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def integers_as_floats(node: Node, params: list[RosParameter]) -> list[RosParameter]:
+    """Pre-set callback: an integer sent for a declared double parameter becomes a float."""
+    def converted(p: RosParameter) -> RosParameter:
+        if not node.has_parameter(p.name):
+            return p
+        value = as_declared_type(node.describe_parameter(p.name).type, p.value)
+        return p if value is p.value else RosParameter(p.name, value=value)
+    return [converted(p) for p in params]
+
+
+def schema_value(name: str, value: Any) -> Any:
+    """``value`` with the ROS type of schema parameter ``name`` (70 -> 70.0 for a float)."""
+    p = SCHEMA.get(name)
+    return as_declared_type(_ROS_TYPES[p.kind], value) if p else value
+
+
+def params_files(args: list[str]) -> list[str]:
+    """The ``--params-file`` arguments of the ``--ros-args`` sections of a command line."""
+    files, in_ros, it = [], False, iter(args)
+    for arg in it:
+        if arg == '--ros-args':
+            in_ros = True
+        elif arg == '--':
+            in_ros = False
+        elif in_ros and arg == '--params-file':
+            files.append(next(it, ''))
+    return files
+
+
+def params_file_problem(path: str, node_fqn: str | None = None) -> str | None:
+    """What is wrong with a ROS parameters file, in one line; None if nothing.
+
+    With ``node_fqn``, a file none of whose sections applies to that node is a problem too.
+    """
+    try:
+        read_yaml(path)      # the schema's YAML reading: syntax errors name line and column
+        with open(path, encoding='utf-8') as fh:
+            sections = list(_sections(yaml.safe_load(fh)))
+    except FileNotFoundError:
+        return f'params file {path} does not exist'
+    except UnicodeDecodeError as err:
+        return f'params file {path} is not UTF-8 text (byte 0x{err.object[err.start]:02x} at offset {err.start})'
+    except OSError as err:
+        return f'params file {path}: {err.strerror}'
+    except ConfigError as err:
+        return f'params file {err}'
+    except ValueError:
+        return (f'params file {path} is not a ROS parameters file: expected '
+                '"NODE_NAME: {ros__parameters: {NAME: VALUE}}" sections (NODE_NAME e.g. /** or /sim_node)')
+    if node_fqn is not None and not any(_applies(section, node_fqn) for section in sections):
+        return (f'params file {path} has no section for node {node_fqn} (it has {", ".join(sections)}): '
+                f'name its section {node_fqn} or /**, or give the node that name with -r __node:=NAME')
+    return None
+
+
+def _sections(tree: Any, prefix: str = ''):
+    """Node names of a params file's sections (``/ns: {sim_node: {ros__parameters: ...}}`` nests)."""
+    if not isinstance(tree, dict) or not tree:
+        raise ValueError('not a mapping of node names')
+    for key, value in tree.items():
+        name = f'{prefix}/{str(key).strip("/")}'
+        if isinstance(value, dict) and 'ros__parameters' in value:
+            yield name
+        else:
+            yield from _sections(value, name)
+
+
+def _applies(section: str, node_fqn: str) -> bool:
+    """True when a params-file section name (``/**``, ``sim_node``, ``/*/sim_node``) names the node."""
+    pattern = re.escape(section)
+    pattern = pattern.replace(re.escape('/**'), r'(/[^/]+)*').replace(re.escape('/*'), r'(/[^/]+)')
+    return re.fullmatch(pattern, node_fqn) is not None
 
 
 def model_values(params: Iterable[RosParameter]) -> dict[str, Any]:
