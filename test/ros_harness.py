@@ -11,6 +11,7 @@ import signal
 import subprocess
 import time
 from collections import defaultdict
+from pathlib import Path
 from typing import Any, Callable, Iterable
 
 import rclpy
@@ -49,6 +50,21 @@ def start_node(name: str, *args: str, params: dict[str, Any] | None = None,
         cmd += ['--ros-args'] + [a for k, v in params.items() for a in ('-p', f'{k}:={v}')]
     return subprocess.Popen(cmd, stdout=log or subprocess.PIPE, stderr=subprocess.STDOUT,
                             stdin=subprocess.DEVNULL, text=True, env=os.environ.copy())
+
+
+def start_logged(name: str, log_path, *args: str, params: dict[str, Any] | None = None) -> subprocess.Popen:
+    """:func:`start_node` with its output in ``log_path``, to be read while it runs."""
+    with open(log_path, 'w') as log:
+        return start_node(name, *args, params=params, log=log)
+
+
+def wait_for_log(log_path, text: str, timeout: float) -> str:
+    """The log once it contains ``text``; fails after ``timeout`` s with what it holds."""
+    end = time.monotonic() + timeout
+    while text not in (log := Path(log_path).read_text()):
+        assert time.monotonic() < end, f'no {text!r} after {timeout} s in:\n{log}'
+        time.sleep(0.1)
+    return log
 
 
 def stop(process: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 15.0) -> int:

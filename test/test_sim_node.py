@@ -195,15 +195,57 @@ def test_params_file_and_config_file_set_the_model(probe, tmp_path):
         assert stop(process) == 0
 
 
+def _start_up_error(*args: str) -> str:
+    """The output of a sim_node that must refuse to start: exit code 2, one line, no traceback."""
+    process = start_node('sim_node', '--ros-args', *args)
+    output, _ = process.communicate(timeout=30)
+    assert process.returncode == 2, output
+    assert len(output.strip().splitlines()) == 1 and 'Traceback' not in output, output
+    return output
+
+
 @pytest.mark.parametrize('override, expected', [
     ('vehicle.speed:=-3.0', 'vehicle.speed'),
     ('foundation.stiffness:=0.0', 'foundation.stiffness'),
+    ('rate_hz:=0.0', 'rate_hz=0.0 is out of range: allowed: [1, 1000] Hz'),
+    ('real_time_factor:=-1.0', 'real_time_factor=-1.0 is out of range: allowed: [0, 1000]'),
+    ('vehicle.speed:=fast', "vehicle.speed='fast' has the wrong type"),
 ])
 def test_bad_start_up_value_is_a_clear_error(override, expected):
-    process = start_node('sim_node', '--ros-args', '-p', override)
-    output, _ = process.communicate(timeout=30)
-    assert process.returncode == 2, output
-    assert expected in output and 'Traceback' not in output, output
+    output = _start_up_error('-p', override)
+    assert expected in output, output
+
+
+@pytest.mark.parametrize('content, expected', [
+    (None, 'does not exist'),
+    (b'/**:\n  ros__parameters:\n    rate_hz: [50.0\n', 'line 4, column 1: not valid YAML'),
+    (b'/**:\n  ros__parameters:\n    note: "caf\xe9"\n', 'not UTF-8'),
+    (b'other_node:\n  ros__parameters:\n    rate_hz: 50.0\n', 'no section for node /sim_node'),
+], ids=['missing', 'yaml-syntax', 'not-utf8', 'other-node'])
+def test_bad_params_file_is_a_clear_error(tmp_path, content, expected):
+    path = tmp_path / 'params.yaml'
+    if content is not None:
+        path.write_bytes(content)
+    output = _start_up_error('--params-file', str(path))
+    assert str(path) in output and expected in output, output
+
+
+def test_an_integer_for_a_float_parameter_is_taken_as_a_float(probe):
+    # The integer trap: -p vehicle.speed:=70 and set_parameters(70) from another node.
+    process = start_node('sim_node', params={**LONG_RUN, 'vehicle.speed': 70, 'rate_hz': 100})
+    try:
+        probe.wait_ready()
+        speed = probe.get_remote('vehicle.speed')
+        assert speed == 70.0 and isinstance(speed, float)
+        assert probe.get_remote('rate_hz') == 100.0
+        result = probe.set_remote(vehicle__speed=60)[0]
+        assert result.successful, result.reason
+        speed = probe.get_remote('vehicle.speed')
+        assert speed == 60.0 and isinstance(speed, float)
+        refused = probe.set_remote(vehicle__speed='fast')[0]
+        assert not refused.successful and 'DOUBLE' in refused.reason, refused.reason
+    finally:
+        assert stop(process) == 0
 
 
 def test_parameters_carry_units_ranges_and_read_only_flags(probe, running_sim):

@@ -11,8 +11,9 @@ float64 sim_time                # [s] simulation time since the start of the run
 float64 distance                # [m] distance travelled by the contact point
 float64 target_distance         # [m] solver.distance at which the run ends
 uint64 step_count               # Newmark steps taken in this run
-float64 real_time_factor        # achieved (simulated seconds per wall-clock second, last ticks)
+float64 real_time_factor        # achieved (simulated seconds per wall-clock second, last second)
 float64 requested_real_time_factor  # 0 means as fast as possible
+bool behind                     # the achieved factor fell more than 10 % short of the requested one
 uint8 transition_phase
 bool paused
 bool finished

@@ -3,8 +3,12 @@
 Topics (sign convention of rail_mem_sim_msgs: displacements positive downward):
 ``rail/deflection``, ``vehicle/state``, ``contact/state`` (every Newmark step of the tick),
 ``contact/jumping`` (true while the wheel is off the rail), ``sim/status``, ``sim/run_info``
-(transient local) and ``/clock``. Services: ``sim/reset`` (std_srvs/Trigger) and ``sim/pause``
-(std_srvs/SetBool). Every model parameter is a ROS parameter under its schema name.
+(transient local) and ``/clock`` (unless ``publish_clock`` is false). Services: ``sim/reset``
+(std_srvs/Trigger) and ``sim/pause`` (std_srvs/SetBool). Every model parameter is a ROS parameter
+under its schema name.
+
+It warns when it falls behind the requested real-time factor (``behind`` in sim/status), when
+another node publishes /clock, and when another node has its fully-qualified name.
 """
 from __future__ import annotations
 
@@ -13,13 +17,12 @@ import math
 import signal
 import sys
 import time
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.duration import Duration
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
@@ -31,9 +34,51 @@ from rail_mem_sim.model.params import SCHEMA, ConfigError, defaults, load_config
 from rail_mem_sim.model.solver import TrackVehicleModel
 from rail_mem_sim.nodes.pacing import StepPacer
 from rail_mem_sim.nodes.interfaces import profile
-from rail_mem_sim.nodes.ros_params import declare_model_parameters, model_values, yaml_text
+from rail_mem_sim.nodes.ros_params import (declare_lenient, declare_model_parameters, integers_as_floats,
+                                           model_values, params_file_problem, params_files, pin, yaml_text)
 from rail_mem_sim.nodes.spinning import spin_until_shutdown
 from rail_mem_sim_msgs.msg import ContactState, RailDeflection, RunInfo, SimStatus, VehicleState
+
+#: Seconds between looks at the ROS graph for other /clock publishers and namesakes.
+GRAPH_CHECK_PERIOD_S = 1.0
+
+
+def _node_parameter(name: str, ros_type: int, description: str, allowed: str,
+                    value_range: tuple[float, float] | None = None, read_only: bool = False) -> ParameterDescriptor:
+    """Descriptor of one of sim_node's own parameters (the model's come from the schema)."""
+    desc = ParameterDescriptor(name=name, type=ros_type, description=description,
+                               additional_constraints=f'allowed: {allowed}', read_only=read_only)
+    if value_range:
+        desc.floating_point_range = [FloatingPointRange(from_value=value_range[0], to_value=value_range[1], step=0.0)]
+    return desc
+
+
+_DOUBLE, _BOOL, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_STRING
+#: sim_node's own parameters: name -> (default, descriptor).
+NODE_PARAMETERS = {
+    'rate_hz': (100.0, _node_parameter(
+        'rate_hz', _DOUBLE, 'Timer rate of the simulation loop and of publishing [Hz]',
+        '[1, 1000] Hz', (1.0, 1000.0), read_only=True)),
+    'real_time_factor': (1.0, _node_parameter(
+        'real_time_factor', _DOUBLE, 'Simulated seconds per wall-clock second; 0 runs as fast as possible',
+        '[0, 1000]', (0.0, 1000.0))),
+    'publish_when_finished': (True, _node_parameter(
+        'publish_when_finished', _BOOL,
+        'Keep publishing the final state (and /clock) after the run has ended', 'true or false')),
+    'start_paused': (False, _node_parameter(
+        'start_paused', _BOOL, 'Start with the simulation paused (resume with sim/pause false)',
+        'true or false', read_only=True)),
+    'publish_clock': (True, _node_parameter(
+        'publish_clock', _BOOL,
+        'Publish the simulation time on /clock. A ROS graph needs exactly one /clock: start a second '
+        'simulator (another namespace) with publish_clock:=false', 'true or false', read_only=True)),
+    'config_file': ('', _node_parameter(
+        'config_file', _STRING,
+        'Model YAML (e.g. config/typical_car.yaml) giving the defaults of the model parameters; ROS '
+        'parameters set by name override it. Empty: config/default.yaml values', 'a YAML file path or empty',
+        read_only=True)),
+}
+
 
 def _doubles(values: np.ndarray) -> array.array:
     out = array.array('d')
@@ -44,10 +89,11 @@ def _doubles(values: np.ndarray) -> array.array:
 class SimNode(Node):
     """The simulator: parameters in, model steps, messages out."""
 
-    def __init__(self) -> None:
+    def __init__(self, params_files: Sequence[str] = ()) -> None:
+        """``params_files``: the --params-file arguments, each of which must apply to this node."""
         super().__init__('sim_node')
-        self._declare_node_parameters()
-        self.config = self._validated_startup_config()
+        self.config = self._validated_startup_config(params_files)
+        self.rate_hz = float(self.get_parameter('rate_hz').value)
         self.run_id, self.revision, self.clock_offset = 0, 0, 0.0
         self.paused = bool(self.get_parameter('start_paused').value)
         self.last_error = ''
@@ -55,6 +101,9 @@ class SimNode(Node):
         self.pacer = StepPacer(self.config['solver.dt'], self.rate_hz,
                                self.get_parameter('real_time_factor').value)
         self._make_interfaces()
+        self._clock_rivals_reported: set[str] = set()
+        self._namesakes_reported = 0
+        self.add_pre_set_parameters_callback(self._as_declared_types)
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
         self._publish_run_info('start')
@@ -64,37 +113,20 @@ class SimNode(Node):
             f'real-time factor {self.pacer.rtf:g}' + (' (paused)' if self.paused else ''))
 
     # --- set-up ----------------------------------------------------------------------------
-    def _declare_node_parameters(self) -> None:
-        self.declare_parameter('rate_hz', 100.0, ParameterDescriptor(
-            description='Timer rate of the simulation loop and of publishing [Hz]',
-            floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1000.0, step=0.0)],
-            read_only=True))
-        self.declare_parameter('real_time_factor', 1.0, ParameterDescriptor(
-            description='Simulated seconds per wall-clock second; 0 runs as fast as possible',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0, step=0.0)]))
-        self.declare_parameter('publish_when_finished', True, ParameterDescriptor(
-            description='Keep publishing the final state (and /clock) after the run has ended'))
-        self.declare_parameter('start_paused', False, ParameterDescriptor(
-            description='Start with the simulation paused (resume with sim/pause false)',
-            read_only=True))
-        self.declare_parameter('config_file', '', ParameterDescriptor(
-            description='Model YAML (e.g. config/typical_car.yaml) giving the defaults of the model '
-                        'parameters; ROS parameters set by name override it. Empty: config/default.yaml values',
-            read_only=True))
-        self.rate_hz = float(self.get_parameter('rate_hz').value)
-
-    def _validated_startup_config(self) -> dict[str, Any]:
-        """Model configuration: config_file (or the defaults), then ROS parameter overrides."""
-        config_file = self.get_parameter('config_file').value
+    def _validated_startup_config(self, params_files: Sequence[str]) -> dict[str, Any]:
+        """Node parameters, then the model configuration: config_file (or the defaults), then ROS
+        parameter overrides. A bad value is a start-up error the user must fix: say what and stop."""
         try:
-            base = load_config(config_file) if config_file else defaults()
-            declare_model_parameters(self, base)
-            return validate(model_values(self.get_parameters(list(SCHEMA))))
+            for path in params_files:
+                problem = params_file_problem(path, self.get_fully_qualified_name())
+                if problem:
+                    raise ConfigError(problem)
+            for name, (default, descriptor) in NODE_PARAMETERS.items():
+                pin(self, descriptor, declare_lenient(self, name, default))
+            config_file = self.get_parameter('config_file').value
+            return declare_model_parameters(self, load_config(config_file) if config_file else defaults())
         except (ConfigError, OSError) as err:
-            # A bad params or config file is a start-up error the user must fix: say what and stop.
             raise SystemExit(f'sim_node: invalid configuration: {err}') from None
-        except (InvalidParameterValueException, InvalidParameterTypeException) as err:
-            raise SystemExit(f'sim_node: invalid parameter: {err}') from None
 
     def _make_interfaces(self) -> None:
         def publisher(msg_class, topic: contract.Topic):
@@ -105,15 +137,20 @@ class SimNode(Node):
         self.pub_jumping = publisher(Bool, contract.CONTACT_JUMPING)
         self.pub_status = publisher(SimStatus, contract.SIM_STATUS)
         self.pub_run_info = publisher(RunInfo, contract.RUN_INFO)
-        self.pub_clock = publisher(Clock, contract.CLOCK)
-        self.streams = (self.pub_deflection, self.pub_vehicle, self.pub_contact, self.pub_jumping,
-                        self.pub_status, self.pub_run_info, self.pub_clock)
+        self.pub_clock = publisher(Clock, contract.CLOCK) if self.get_parameter('publish_clock').value else None
+        self.streams = tuple(pub for pub in (self.pub_deflection, self.pub_vehicle, self.pub_contact,
+                                             self.pub_jumping, self.pub_status, self.pub_run_info,
+                                             self.pub_clock) if pub is not None)
         self.published = {pub.topic_name: 0 for pub in self.streams}
         self.create_service(Trigger, contract.RESET_SERVICE, self._on_reset)
         self.create_service(SetBool, contract.PAUSE_SERVICE, self._on_pause)
         self.timer = self.create_timer(1.0 / self.rate_hz, self._on_tick)
+        self.graph_timer = self.create_timer(GRAPH_CHECK_PERIOD_S, self._on_graph_check)
 
     # --- parameters --------------------------------------------------------------------------
+    def _as_declared_types(self, params):
+        return integers_as_floats(self, params)
+
     def _validate_change(self, params) -> SetParametersResult:
         candidate = dict(self.config)
         candidate.update(model_values(params))
@@ -173,10 +210,16 @@ class SimNode(Node):
 
     # --- the loop ----------------------------------------------------------------------------
     def _on_tick(self) -> None:
+        self._unless_shutting_down(self._tick)
+
+    def _on_graph_check(self) -> None:
+        self._unless_shutting_down(self._check_graph)
+
+    def _unless_shutting_down(self, work) -> None:
         try:
-            self._tick()
+            work()
         except Exception:
-            # SIGINT/SIGTERM shut the context down while a tick was publishing: just stop.
+            # SIGINT/SIGTERM shut the context down while a callback was at work: just stop.
             if self.context.ok():
                 raise
 
@@ -189,9 +232,44 @@ class SimNode(Node):
             if n_steps:
                 steps, compute_s = self._advance(n_steps)
         self.pacer.record(now, self.clock_offset + self.model.time, steps, compute_s)
+        if running and self.pacer.update_behind():
+            self._report_pace()
         if running or self.get_parameter('publish_when_finished').value:
             self._publish_state()
         self._publish_status()
+
+    def _report_pace(self) -> None:
+        """Log a change of pace: falling behind the requested real-time factor, or keeping up."""
+        achieved, requested = self.pacer.achieved_rtf(), self.pacer.rtf
+        if self.pacer.behind:
+            self.get_logger().warning(
+                f'falling behind: real-time factor {achieved:.3g} achieved, {requested:g} requested '
+                f'(over the last {self.pacer.window_s:g} s): the model cannot step faster here; request '
+                f'at most real_time_factor:={achieved:.2g}, or 0 for as fast as possible')
+        else:
+            self.get_logger().info(f'keeping up again: real-time factor {achieved:.3g} achieved, '
+                                   f'{requested:g} requested')
+
+    # --- the ROS graph -----------------------------------------------------------------------
+    def _check_graph(self) -> None:
+        """Warn once about each other publisher of /clock and about namesakes of this node."""
+        if self.pub_clock is not None and self.count_publishers(contract.CLOCK.name) > 1:
+            rivals = set(_other_publishers(self, contract.CLOCK.name)) - self._clock_rivals_reported
+            if rivals:
+                self._clock_rivals_reported |= rivals
+                self.get_logger().warning(
+                    f'another node publishes {contract.CLOCK.name}: {", ".join(sorted(rivals))}. Nodes '
+                    'using sim time see it jump back and forth: start every simulator but one with '
+                    '--ros-args -p publish_clock:=false')
+        namesakes = _namesakes(self)
+        if namesakes > self._namesakes_reported:
+            self._namesakes_reported = namesakes
+            name = self.get_fully_qualified_name()
+            self.get_logger().error(
+                f'DUPLICATE NODE NAME: {namesakes} other node(s) named {name} are running; parameter '
+                f'changes and services for {name} reach all of them. Give each simulator a name of its '
+                'own (--ros-args -r __node:=NAME, then param_node --target NAME) or a namespace '
+                '(--ros-args -r __ns:=/NAME)')
 
     def _advance(self, n_steps: int) -> tuple[int, float]:
         """Step the model; returns the steps taken and the seconds spent."""
@@ -256,9 +334,10 @@ class SimNode(Node):
 
     def _publish_state(self) -> None:
         model = self.model
-        clock = Clock()
-        self._sim_clock(clock.clock)
-        self._send(self.pub_clock, clock)
+        if self.pub_clock is not None:
+            clock = Clock()
+            self._sim_clock(clock.clock)
+            self._send(self.pub_clock, clock)
 
         r, deflection = model.rail_profile()
         rail = RailDeflection()
@@ -297,6 +376,7 @@ class SimNode(Node):
         status.step_count = int(model.steps)
         status.real_time_factor = float(self.pacer.achieved_rtf())
         status.requested_real_time_factor = float(self.pacer.rtf)
+        status.behind = self.pacer.behind and not (self.paused or model.finished)
         status.transition_phase = int(model.transition_phase)
         status.paused = self.paused
         status.finished = bool(model.finished)
@@ -319,13 +399,34 @@ class SimNode(Node):
         self._send(self.pub_run_info, info)
 
 
+def _other_publishers(node: Node, topic: str) -> list[str]:
+    """Fully-qualified names of the nodes publishing ``topic``, less one entry for ``node``."""
+    names = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in node.get_publishers_info_by_topic(topic)]
+    own = node.get_fully_qualified_name()
+    if own in names:
+        names.remove(own)
+    return names
+
+
+def _namesakes(node: Node) -> int:
+    """How many other nodes in the graph have ``node``'s fully-qualified name."""
+    own = (node.get_name(), node.get_namespace())
+    return sum(1 for entry in node.get_node_names_and_namespaces() if tuple(entry) == own) - 1
+
+
 def main(args=None) -> None:
     """Entry point of ``sim_node`` (``ros2 run rail_mem_sim sim_node``)."""
     if args is None and any(a in ('-h', '--help') for a in sys.argv[1:]):
         print(__doc__.strip() + '\n\nusage: sim_node [--ros-args --params-file FILE -p NAME:=VALUE ...]\n'
-              'Parameters: rate_hz, real_time_factor, publish_when_finished, start_paused and every '
-              'model parameter of config/default.yaml (see `rail-mem-study run --help`).')
+              f'Parameters: {", ".join(NODE_PARAMETERS)} and every model parameter of '
+              'config/default.yaml (see `rail-mem-study run --help`).')
         return
+    files = params_files(sys.argv if args is None else args)
+    # Checked before rcl parses them, which would refuse a bad file with a stack of its own errors.
+    problem = next(filter(None, map(params_file_problem, files)), None)
+    if problem:
+        print(f'sim_node: invalid configuration: {problem}', file=sys.stderr)
+        sys.exit(2)
     # Signals are handled here, not by rclpy, so that the context is still valid when they
     # arrive and the last messages can be delivered before the node goes.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -333,7 +434,7 @@ def main(args=None) -> None:
         signal.signal(signum, _interrupt)
     node, code = None, 0
     try:
-        node = SimNode()
+        node = SimNode(files)
         spin_until_shutdown(node)
     except KeyboardInterrupt:   # SIGINT or SIGTERM
         pass
