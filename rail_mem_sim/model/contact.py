@@ -7,10 +7,25 @@ compression and the contact force ``F >= 0`` (Hertz) pushes the rail down and th
 Inside a Newmark step rail and vehicle are linear in the contact force, so the indentation
 is ``delta = delta_free - compliance * F`` with ``delta_free`` the indentation for ``F = 0``
 and ``compliance > 0`` the combined rail and wheelset flexibility of the step (m/N).
+
+With several wheels the rail couples them (its compliance ``G_ij``, deflection at wheel ``i``
+per newton at wheel ``j``) and so does the vehicle (``H_ij``, wheelset ``i`` per newton at
+wheel ``j``, < 0 on the diagonal): ``delta_i = delta_free_i - sum_j (G_ij - H_ij) F_j``,
+solved by :func:`solve_contacts`.
 """
 from __future__ import annotations
 
 import math
+
+from ._jit import jit
+
+LAW_HERTZ, LAW_LINEAR = 1, 2
+#: Gauss-Seidel over the wheels stops when no force changed by more than this times itself
+#: plus :data:`FORCE_ABS_TOLERANCE` (N) in a sweep: round-off of the scalar solves.
+FORCE_REL_TOLERANCE = 1e-12
+FORCE_ABS_TOLERANCE = 1e-9
+#: Sweeps before the coupled solve gives up (a few suffice: the coupling is ~1e-2 of the diagonal).
+MAX_SWEEPS = 100
 
 
 def hertz_constant(young_modulus: float, poisson_ratio: float, wheel_radius: float,
@@ -58,3 +73,39 @@ def solve_linear(delta_free: float, compliance: float, stiffness: float) -> tupl
     """Solve ``F = K_L delta`` (tension allowed) with ``delta = delta_free - compliance F``."""
     force = stiffness * delta_free / (1.0 + stiffness * compliance)
     return force, delta_free - compliance * force
+
+
+_hertz = jit(solve_hertz)
+_linear = jit(solve_linear)
+
+
+@jit
+def solve_contacts(delta_free, compliance, law, constants, forces, deltas):
+    """Contact forces of all wheels together, exactly: ``F_i = law(delta_i)`` with
+    ``delta_i = delta_free_i - sum_j compliance[i, j] F_j`` (``compliance = G - H``, m/N).
+
+    Nonlinear Gauss-Seidel over the wheels, each by the exact scalar solve on its own
+    diagonal with the others' forces held; ``forces`` is the first guess (the last step's)
+    and is overwritten, as is ``deltas`` (m). ``law`` is :data:`LAW_HERTZ` or
+    :data:`LAW_LINEAR`, ``constants[i]`` wheel ``i``'s K_H or K_L. One wheel: one scalar
+    solve, as :func:`solve_hertz` / :func:`solve_linear`. Returns the sweeps used, or -1 if
+    :data:`MAX_SWEEPS` did not converge.
+    """
+    wheels = delta_free.shape[0]
+    for sweep in range(MAX_SWEEPS):
+        converged = True
+        for i in range(wheels):
+            d = delta_free[i]
+            for j in range(wheels):
+                if j != i:
+                    d -= compliance[i, j] * forces[j]
+            if law == LAW_LINEAR:
+                force, delta = _linear(d, compliance[i, i], constants[i])
+            else:
+                force, delta = _hertz(d, compliance[i, i], constants[i])
+            if abs(force - forces[i]) > FORCE_REL_TOLERANCE * abs(force) + FORCE_ABS_TOLERANCE:
+                converged = False
+            forces[i], deltas[i] = force, delta
+        if converged or wheels == 1:
+            return sweep + 1
+    return -1

@@ -105,8 +105,13 @@ _NONNEG = dict(minimum=0.0)
 
 SCHEMA: dict[str, Parameter] = {p.name: p for p in [
     _p("vehicle.model", "str", "sprung_mass", "",
-       "Vehicle model: three-mass sprung vehicle or a constant moving force W",
-       choices=("sprung_mass", "moving_force")),
+       "Vehicle model: three-mass sprung vehicle (one wheel, vehicle.*), constant moving "
+       "forces (one per wheel, its static load) or the 10-DOF half car (four wheels, car.*)",
+       choices=("sprung_mass", "moving_force", "half_car")),
+    _p("vehicle.axle_layout", "str", "single", "",
+       "Wheels of vehicle.model=moving_force: one force (single, load of the sprung set) or the "
+       "four wheels of the half car (car, loads from its statics); half_car always has four",
+       choices=("single", "car")),
     _p("vehicle.speed", "float", 90.0, "m/s",
        "Initial (and target) speed; must stay below the critical speed of the track",
        runtime_setter="set_target_speed", **_POS),
@@ -123,6 +128,42 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
        "Primary suspension stiffness (bogie - wheelset)", **_POS),
     _p("vehicle.primary_damping", "float", 5.0e3, "N s/m",
        "Primary suspension damping (bogie - wheelset)", **_NONNEG),
+    # Half car (MODEL.md section 9): the project's own set of typical magnitudes for a
+    # high-speed passenger car on one rail, not any one published vehicle.
+    _p("car.body_mass", "float", 20000.0, "kg",
+       "Half car: car body mass M_c on one rail (project's typical magnitude)", **_POS),
+    _p("car.body_pitch_inertia", "float", 8.5e5, "kg m^2",
+       "Half car: car body pitch inertia J_c (project's typical magnitude)", **_POS),
+    _p("car.bogie_mass", "float", 1600.0, "kg",
+       "Half car: mass M_b of each bogie (project's typical magnitude)", **_POS),
+    _p("car.bogie_pitch_inertia", "float", 1600.0, "kg m^2",
+       "Half car: pitch inertia J_b of each bogie (project's typical magnitude)", **_POS),
+    _p("car.wheelset_mass", "float", 1200.0, "kg",
+       "Half car: mass m_w of each wheelset on this rail (project's typical magnitude)", **_POS),
+    _p("car.secondary_stiffness", "float", 4.0e5, "N/m",
+       "Half car: secondary suspension stiffness k_s at each bogie centre (project's typical "
+       "magnitude)", **_POS),
+    _p("car.secondary_damping", "float", 5.0e4, "N s/m",
+       "Half car: secondary suspension damping c_s at each bogie centre (project's typical "
+       "magnitude)", **_NONNEG),
+    _p("car.primary_stiffness", "float", 1.0e6, "N/m",
+       "Half car: primary suspension stiffness k_p at each wheel (project's typical magnitude)",
+       **_POS),
+    _p("car.primary_damping", "float", 1.0e4, "N s/m",
+       "Half car: primary suspension damping c_p at each wheel (project's typical magnitude)",
+       **_NONNEG),
+    _p("car.bogie_spacing", "float", 17.5, "m",
+       "Half car: distance 2 l_c between the bogie centres (project's typical magnitude)",
+       maximum=1000.0, **_POS),
+    _p("car.wheelbase", "float", 2.5, "m",
+       "Half car: distance 2 l_w between the wheels of a bogie, < car.bogie_spacing (project's "
+       "typical magnitude)", maximum=1000.0, **_POS),
+    _p("train.cars", "int", 1, "",
+       "Identical cars in the train (half car or a car of moving forces), no couplers",
+       minimum=1, maximum=50),
+    _p("train.car_spacing", "float", 25.0, "m",
+       "Distance between the leading wheels of consecutive cars, longer than a car's wheel "
+       "span car.bogie_spacing + car.wheelbase", maximum=10000.0, **_POS),
     _p("rail.flexural_rigidity", "float", 6.12e6, "N m^2", "Rail bending stiffness EI", **_POS),
     _p("rail.mass_per_length", "float", 60.34, "kg/m", "Rail mass per length", **_POS),
     _p("foundation.stiffness", "float", 1.0e7, "N/m^2",
