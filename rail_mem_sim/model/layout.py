@@ -130,10 +130,19 @@ def mesh_nodes(cfg: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     return nodes, index
 
 
+def check_layout(cfg: Mapping[str, Any]) -> None:
+    """The vehicle's wheel layout (:func:`check_vehicle`) and the mesh it needs (:func:`check_mesh`)."""
+    check_vehicle(cfg)
+    check_mesh(cfg)
+
+
 def check_mesh(cfg: Mapping[str, Any]) -> None:
     """Refuse a resolved mesh the wheels do not fit on: wheels between nodes, margins too
     short (naming the length it would need)."""
     length, elements = cfg['mesh.length'], cfg['mesh.elements']
+    if elements < 4:
+        raise ConfigError(f'mesh.elements={elements!r} is out of range: allowed 0 (automatic) '
+                          f'or [4, 100000]')
     element = length / elements
     _on_nodes(cfg, element)
     nodes, index = mesh_nodes(cfg)
