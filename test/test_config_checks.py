@@ -13,7 +13,7 @@ from rail_mem_sim.cases import grids
 from rail_mem_sim.cases.schedules import load_schedule, schedules_dir
 from rail_mem_sim.cli import study
 from rail_mem_sim.model.params import (MAX_FILE_BYTES, MAX_STEPS, MIN_DECAY_HALF_LENGTH,
-                                       ConfigError, ConfigWarning, check_analysis_window,
+                                       ConfigError, ConfigWarning, check_run,
                                        decay_rate, defaults, load_config, run_steps, validate)
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
@@ -65,6 +65,17 @@ def test_time_step_that_undersamples_the_irregularity_is_refused():
              "solver.dt <= 0.0003333 s")
 
 
+def test_time_step_that_moves_a_transition_over_elements_is_refused():
+    # 250 m/s and 0.5 ms: 0.125 m per step over 0.1 m elements; at most 0.1/250 = 0.4 ms.
+    _refused({"irregularity.amplitude": 0.0, "transition.stiffness_ratio": 4.0, "vehicle.speed": 250.0},
+             "with a transition", "0.125 m per step", "solver.dt <= 0.0004 s", "vehicle.speed <= 200 m/s")
+
+
+def test_smooth_uniform_track_takes_any_time_step():
+    # Nothing moves through the mesh: the analytic moving-load tests run 350 m/s at 0.5 ms.
+    assert validate({"irregularity.amplitude": 0.0, "vehicle.speed": 350.0})["vehicle.speed"] == 350.0
+
+
 def test_time_step_at_the_limit_is_accepted():
     # 90 m/s: l/v = lambda/(10 v) = 1/900 s, both limits at once.
     assert validate({"solver.dt": 0.1 / 90.0})["solver.dt"] == pytest.approx(1 / 900)
@@ -88,10 +99,10 @@ def test_softer_track_part_sets_the_decay_length():
 # --------------------------------------------------------------------------- run length
 
 def test_run_ending_before_the_analysis_window_is_refused():
-    config = validate({"solver.distance": 10.0})  # the model itself may run 10 m
+    config = validate({"solver.distance": 10.0})  # the model itself may run 10 m (model tests do)
     with pytest.raises(ConfigError, match=r"solver.distance=10 m .* starts at 40 m"):
-        check_analysis_window(config)
-    check_analysis_window(validate({"solver.distance": 20.0, **FROM_START}))
+        check_run(config)
+    check_run(validate({"solver.distance": 20.0, **FROM_START}))
 
 
 def test_study_refuses_a_run_ending_before_the_window(capsys):
@@ -102,8 +113,10 @@ def test_study_refuses_a_run_ending_before_the_window(capsys):
 
 def test_run_of_too_many_steps_is_refused_with_the_count():
     # dt = 1e-12 s at 90 m/s over 90 m: 1e12 steps, which would sit at 0 % for ever.
-    _refused({"solver.dt": 1e-12}, "1e+12 steps", f"{int(MAX_STEPS):,}")
-    assert run_steps(defaults()) == pytest.approx(2000.0)
+    with pytest.raises(ConfigError, match=r"solver.dt=1e-12 s is 1e\+12 steps, more than the 50,000,000"):
+        check_run(validate({"solver.dt": 1e-12}))
+    assert run_steps(defaults()) == pytest.approx(2000.0) and MAX_STEPS == 5e7
+    check_run(defaults())
 
 
 # --------------------------------------------------------------------------- grids
@@ -203,6 +216,11 @@ def test_huge_key_and_value_are_cut_in_the_message(tmp_path):
     assert len(str(err.value)) < 2000 and "k" * 61 not in str(err.value)
 
 
+def test_control_characters_in_a_key_stay_on_one_line():
+    message = _refused({"a\x1eb\nc": 1}, "a\\x1eb\\nc")
+    assert len(message.splitlines()) == 1
+
+
 def test_huge_override_is_one_short_line(capsys):
     code, out, err = _main(capsys, "run", "--set", "k" * 10**6)
     assert code == 2 and len(err) < 300 and "KEY=VALUE" in err
@@ -251,7 +269,7 @@ def test_int_parameters_stay_integers():
 
 def test_dubious_layouts_warn():
     with pytest.warns(ConfigWarning, match="every counted episode will be class S"):
-        validate({"solver.distance": 10.0, **FROM_START})
+        check_run(validate({"solver.distance": 10.0, **FROM_START}))
     with pytest.warns(ConfigWarning, match="no effect: transition.position=500 m"):
         validate({"transition.stiffness_ratio": 4.0, "transition.position": 500.0})
 
@@ -271,7 +289,7 @@ def test_study_prints_a_warning_once_as_one_line(capsys):
     (["--config", "/etc/passwd"], ["/etc/passwd", "mapping"]),
     (["--config", "/"], ["/", "directory"]),
     (["--set", "novalue"], ["'novalue'", "KEY=VALUE"]),
-    (["--set", "a.b=1"], ["unknown parameter a.b=1"]),
+    (["--set", "a.b=1"], ["unknown parameter a.b=1", "allowed keys are vehicle.*, car.*"]),
     (["--set", "vehicle.sped=90"], ["did you mean vehicle.speed?"]),
     (["--set", "mesh.elements=" + "1" * 5000], ["mesh.elements=111", "…"]),
     (["--timeseries", "/no/such/folder/x.csv"], ["/no/such/folder", "does not exist"]),

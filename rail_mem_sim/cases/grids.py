@@ -11,7 +11,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from rail_mem_sim.model.params import (ConfigError, GridSpec, check_analysis_window, clip,
+from rail_mem_sim.model.params import (ConfigError, GridSpec, check_run, clip,
                                       load_config, load_grid, parse_override, read_yaml, validate)
 from rail_mem_sim.paths import share_path
 
@@ -82,7 +82,7 @@ def grid_configs(table: str, change: BaseChange = BaseChange()) -> tuple[list[di
     spec = GridSpec(validate({**spec.config, **user, **layout, **overrides}), spec.axes, spec.run)
     configs = [config for _, config in spec.cases()]
     for config in configs:
-        check_analysis_window(config)
+        check_run(config)
     return [case_label(c) for c in configs], configs
 
 

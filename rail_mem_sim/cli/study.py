@@ -26,7 +26,7 @@ import numpy as np
 
 from rail_mem_sim.cases.grids import (CONTACT_AMPLITUDES, BaseChange, contact_comparison_configs,
                                       grid_configs)
-from rail_mem_sim.model.params import ConfigError, ConfigWarning, check_analysis_window, load_config
+from rail_mem_sim.model.params import ConfigError, ConfigWarning, check_run, load_config
 from rail_mem_sim.progress import ProgressBar
 from rail_mem_sim.report import tables
 from rail_mem_sim.study.record import RunRecord
@@ -43,7 +43,7 @@ def _output_path(path: str | None) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     config = load_config(args.config, args.set)
-    check_analysis_window(config)
+    check_run(config)
     _output_path(args.timeseries)
     fields = [f for _, f in TIMESERIES_COLUMNS] if args.timeseries else []
     bar = ProgressBar(config["solver.distance"], "run")

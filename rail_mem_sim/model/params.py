@@ -10,13 +10,13 @@ position ``transition.position`` is then ignored.
 Errors and warnings
 -------------------
 :class:`ConfigError` (one line: the key, the value, the allowed range) where the model could
-not give a meaningful answer: a value outside its range, a time step that skips elements or
-under-samples the irregularity, a mesh too short for the rail's decay length, a run of
-absurdly many steps; and, asked by the study whose result is the analysis, a run that ends
-before its analysis window (:func:`check_analysis_window`). :class:`ConfigWarning` where the
-input is legal and the run is sound but its result is probably not what was meant (every
-counted episode would be class S; a transition that never enters the mesh): a person may mean
-it, so it is said, not refused.
+not give a meaningful answer: a value outside its range, a time step that moves a transition or
+an irregularity over more than one element or under-samples the irregularity, a mesh too short
+for the rail's decay length; and, asked by the study whose result is the analysed run
+(:func:`check_run`), a run that ends before its analysis window or takes absurdly many steps.
+:class:`ConfigWarning` where the input is legal and the run is sound but its result is
+probably not what was meant (every counted episode would be class S; a transition that never
+enters the mesh): a person may mean it, so it is said, not refused.
 """
 from __future__ import annotations
 
@@ -48,8 +48,11 @@ MAX_FILE_BYTES = 1 << 20
 
 
 def clip(text: Any) -> str:
-    """``str(text)`` for a message, cut after :data:`SHOWN_CHARS` characters."""
+    """``str(text)`` for a one-line message: control characters escaped, cut after
+    :data:`SHOWN_CHARS` characters."""
     text = str(text)
+    if not text.isprintable():
+        text = text.encode("unicode_escape").decode("ascii")
     return text if len(text) <= SHOWN_CHARS else text[:SHOWN_CHARS] + "…"
 
 
@@ -376,9 +379,17 @@ def _check_mesh(cfg: Mapping[str, Any]) -> None:
 
 
 def _check_time_step(cfg: Mapping[str, Any]) -> None:
+    """Δt against what moves through the mesh, sampled once per step: a transition or an
+    irregularity may move at most one element per step, an irregularity needs at least
+    :data:`MIN_STEPS_PER_WAVELENGTH` steps per wavelength. A smooth uniform track has nothing
+    to sample: its moving-frame steady state holds at any Δt (test_model_analytic: within 1 %
+    at 350 m/s, 0.175 m per step)."""
     v, dt, wavelength = cfg["vehicle.speed"], cfg["solver.dt"], cfg["irregularity.wavelength"]
+    rough = cfg["irregularity.amplitude"] > 0.0
+    if not rough and cfg["transition.stiffness_ratio"] == 1.0:
+        return
     element = cfg["mesh.length"] / cfg["mesh.elements"]
-    dt_max = min(element, wavelength / MIN_STEPS_PER_WAVELENGTH) / v
+    dt_max = min(element, wavelength / MIN_STEPS_PER_WAVELENGTH if rough else math.inf) / v
     if dt <= dt_max * (1.0 + 1e-12):
         return
     if v * dt > element:
@@ -387,10 +398,11 @@ def _check_time_step(cfg: Mapping[str, Any]) -> None:
     else:
         why = (f"{wavelength / (v * dt):.3g} steps per irregularity wavelength "
                f"({wavelength:g} m), fewer than {MIN_STEPS_PER_WAVELENGTH}")
-    raise ConfigError(f"solver.dt={dt!r} s is too large at vehicle.speed={v:g} m/s: {why}; "
-                      f"the moving transition and the irregularity are sampled once per step: "
-                      f"allowed solver.dt <= {dt_max:.4g} s at this speed (or vehicle.speed <= "
-                      f"{v * dt_max / dt:.4g} m/s at this step)")
+    what = "an irregularity" if rough else "a transition"
+    raise ConfigError(f"solver.dt={dt!r} s is too large at vehicle.speed={v:g} m/s with {what}: "
+                      f"{why}; the moving transition and the irregularity are sampled once per "
+                      f"step: allowed solver.dt <= {dt_max:.4g} s at this speed (or "
+                      f"vehicle.speed <= {v * dt_max / dt:.4g} m/s at this step)")
 
 
 def run_steps(config: Mapping[str, Any]) -> float:
@@ -407,14 +419,7 @@ def _check_step_count(cfg: Mapping[str, Any]) -> None:
                           f"shorten the run or enlarge solver.dt")
 
 
-def _warn_dubious(cfg: Mapping[str, Any]) -> None:
-    layout = analysis_layout(cfg)
-    span = layout["window_end"] - layout["window_start"]
-    if 0.0 < span <= layout["sustained_window"]:
-        warnings.warn(f"analysis.sustained_window={layout['sustained_window']:g} m covers the "
-                      f"whole analysis window ({layout['window_start']:g} to "
-                      f"{layout['window_end']:g} m): every counted episode will be class S",
-                      ConfigWarning, stacklevel=4)
+def _warn_transition_out_of_reach(cfg: Mapping[str, Any]) -> None:
     front = cfg["solver.distance"] + cfg["mesh.length"] / 2.0
     if cfg["transition.stiffness_ratio"] != 1.0 and cfg["transition.position"] > front:
         warnings.warn(f"transition.stiffness_ratio={cfg['transition.stiffness_ratio']:g} has no "
@@ -428,14 +433,22 @@ def _check_cross(cfg: dict[str, Any]) -> None:
     _check_speed(cfg)
     _check_mesh(cfg)
     _check_time_step(cfg)
-    _check_step_count(cfg)
-    _warn_dubious(cfg)
+    _warn_transition_out_of_reach(cfg)
 
 
-def check_analysis_window(config: Mapping[str, Any]) -> None:
-    """Refuse a run that ends before its analysis window starts (its class would be 0 and its
-    DAF null). Not part of :func:`validate`: the model itself runs any distance; the study,
-    whose result is that analysis, asks for it."""
+def check_run(config: Mapping[str, Any]) -> None:
+    """Refuse a validated configuration as a whole run to ``solver.distance``: one that ends
+    before its analysis window starts (its class would be 0, its DAF null) or takes more than
+    :data:`MAX_STEPS` steps (it would sit at 0 %). Not part of :func:`validate`: a model may be
+    built for a few steps (a quasi-static profile at 1 mm/s) or to any distance; the study,
+    whose result is the analysed run, asks for it.
+
+    Warns
+    -----
+    ConfigWarning
+        When the sustained window covers the whole analysis window: every episode is class S.
+    """
+    _check_step_count(config)
     layout = analysis_layout(config)
     if config["solver.distance"] <= layout["window_start"]:
         raise ConfigError(
@@ -444,6 +457,23 @@ def check_analysis_window(config: Mapping[str, Any]) -> None:
             f"{config['analysis.window_reference']}, analysis.window_offset="
             f"{config['analysis.window_offset']:g} m): allowed solver.distance > "
             f"{layout['window_start']:g} m")
+    if layout["window_end"] - layout["window_start"] <= layout["sustained_window"]:
+        warnings.warn(f"analysis.sustained_window={layout['sustained_window']:g} m covers the "
+                      f"whole analysis window ({layout['window_start']:g} to "
+                      f"{layout['window_end']:g} m): every counted episode will be class S",
+                      ConfigWarning, stacklevel=2)
+
+
+def _unknown_key(key: Any, value: Any) -> str:
+    """The message for an unknown key: the closest known key, and the keys of its section
+    (or the sections), short enough for one line however large the schema grows."""
+    close = difflib.get_close_matches(str(key), SCHEMA, n=1)
+    hint = f"did you mean {close[0]}? " if close else ""
+    section = str(key).partition(".")[0] + "."
+    same = [k for k in SCHEMA if k.startswith(section)]
+    groups = dict.fromkeys(k.partition(".")[0] + ".*" if "." in k else k for k in SCHEMA)
+    allowed = ", ".join(same) if same else ", ".join(groups)
+    return f"unknown parameter {clip(key)}={shown(value)}: {hint}allowed keys are {allowed}"
 
 
 def validate(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -454,22 +484,19 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     ConfigError
         For an unknown key, a wrong type (``70`` and ``"2e7"`` are numbers, ``true`` is not),
         NaN/inf, a value out of range, a speed at or above the critical speed, a mesh shorter
-        than the rail's decay needs, a time step that skips elements or under-samples the
-        irregularity, or more than :data:`MAX_STEPS` steps. The message names the key, the
-        value and the allowed range.
+        than the rail's decay needs, or a time step that moves a transition or an
+        irregularity more than one element per step or under-samples the irregularity. The
+        message names the key, the value and the allowed range; a whole run is checked
+        further by :func:`check_run`.
 
     Warns
     -----
     ConfigWarning
-        Every counted episode would be class S; a transition that never enters the mesh.
+        A transition that never enters the mesh.
     """
     unknown = [k for k in config if k not in SCHEMA]
     if unknown:
-        key = unknown[0]
-        close = difflib.get_close_matches(str(key), SCHEMA, n=1)
-        hint = f"did you mean {close[0]}? " if close else ""
-        raise ConfigError(f"unknown parameter {clip(key)}={shown(config[key])}: {hint}"
-                          f"allowed keys are {', '.join(SCHEMA)}")
+        raise ConfigError(_unknown_key(unknown[0], config[unknown[0]]))
     cfg = defaults()
     for key, value in config.items():
         cfg[key] = _check_value(SCHEMA[key], value)
