@@ -19,6 +19,11 @@ from typing import Any, Callable, Iterable, Iterator
 SCHEDULER_ENV = 'DASK_SCHEDULER_ADDRESS'
 #: Every address of a local cluster: nothing listens beyond this machine.
 LOOPBACK = '127.0.0.1'
+#: Dask settings of the workers this engine starts. The statistical profiler samples every
+#: worker thread each 10 ms: around the compiled step it took the GIL so often that a case
+#: ran 1.4x the CPU time and up to 2.4x the wall time of a plain loop on a loaded machine.
+WORKER_CONFIG = {'distributed.worker.profile.enabled': False,
+                 'distributed.admin.system-monitor.gil.enabled': False}
 
 
 def scheduler_address(address: str | None = None) -> str | None:
@@ -41,10 +46,12 @@ class Engine:
     """
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
+        import dask
         from distributed import Client, LocalCluster  # the engine's weight only when it runs
         self.address = scheduler_address(scheduler)
         self.cluster = None
         if self.address is None:
+            dask.config.set(WORKER_CONFIG)  # kept: a nanny restarts a dead worker with it
             with_bokeh = importlib.util.find_spec('bokeh') is not None
             self.cluster = LocalCluster(
                 n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
