@@ -196,3 +196,22 @@ def test_shipped_sweep_files_expand():
         assert cases and len({c.key for c in cases}) == len(cases)
     issue = sweep.expand(sweep.load_spec(folder / 'transition_amplitude.yaml'))
     assert len(issue) == 8 and json.dumps(issue[0].config)
+
+
+def test_sweep_report_command_reads_the_store(tmp_path, capsys):
+    from rail_mem_sim.cli import sweep as cli
+    axes = {'transition.stiffness_ratio': [1.0, 2.0], 'irregularity.amplitude': [1e-4, 3e-4],
+            'seed': [0, 1, 2, 3]}
+    with sweep.ResultStore(tmp_path, meta={'axes': axes, 'report': {}}) as store:
+        for i, row in enumerate(_mc_rows()[:-1]):
+            store.add({**row, 'case_key': f'k{i}', 'case_index': i})
+    assert cli.main(['sweep-report', str(tmp_path), '--field', 'jump_probability']) == 0
+    out = capsys.readouterr().out
+    assert out.startswith('| transition.stiffness_ratio | irregularity.amplitude=0.0001 |')
+    assert '| 2 | 0.75 | 1 |' in out
+    assert cli.main(['sweep-report', str(tmp_path), '--x', 'irregularity.amplitude',
+                     '--out', str(tmp_path / 'daf.csv')]) == 0
+    assert (tmp_path / 'daf.csv').read_text().splitlines()[0] == \
+        'irregularity.amplitude,mean daf,cases,failed'
+    assert cli.main(['sweep-report', str(tmp_path), '--field', 'dafx']) == 2
+    assert 'not a field' in capsys.readouterr().err
