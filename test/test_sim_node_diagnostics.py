@@ -4,6 +4,7 @@ Real sim_node processes, watched over DDS by a plain-rclpy probe and through the
 """
 from __future__ import annotations
 
+import os
 import re
 
 import pytest
@@ -55,6 +56,11 @@ def test_unreachable_real_time_factor_is_reported_and_so_is_the_recovery(probe, 
 
 
 def test_real_time_is_kept_without_a_warning(probe, tmp_path):
+    # On a machine busier than its cores, sim_node really falls behind now and then (ticks held
+    # off for more than the 5 ticks of backlog it keeps), and saying so is right.
+    load, cores = os.getloadavg()[0], os.cpu_count() or 1
+    if load > cores:
+        pytest.skip(f'needs an idle machine: load {load:.1f} on {cores} cores')
     log = tmp_path / 'sim.log'
     sim = start_logged('sim_node', log, params=ENDLESS)
     try:

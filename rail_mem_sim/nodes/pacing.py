@@ -17,7 +17,9 @@ class StepPacer:
     The achieved factor is measured over the ticks of the last ``window_s`` seconds. The pacer
     is behind once it falls short of the requested factor by more than ``behind_margin`` over a
     full window, and keeps up again once it is within ``recovered_margin`` (a hysteresis, so that
-    a factor at the edge does not flap).
+    a factor at the edge does not flap). The first window starts after the second tick that
+    steps: the first loads the compiled model step (a one-off of a new process, about 0.1 s)
+    and the second drops the backlog that left.
     """
 
     def __init__(self, dt: float, rate_hz: float, rtf: float, *, busy_fraction: float = 0.9,
@@ -29,6 +31,7 @@ class StepPacer:
         self.rtf = rtf
         self.step_cost = 1e-4          # s per step, refined by record()
         self.behind = False
+        self._warm_up_ticks = 2
         self._anchor_wall = None
         self._anchor_steps = 0
         self._history: deque[tuple[float, float]] = deque()
@@ -62,7 +65,10 @@ class StepPacer:
 
     def record(self, wall: float, sim_time: float, steps: int, compute_s: float) -> None:
         """Note a tick's outcome: refines the per-step cost and the achieved real-time factor."""
-        if steps:
+        if steps and self._warm_up_ticks:
+            self._warm_up_ticks -= 1
+            self._history.clear()
+        elif steps:
             self.step_cost = 0.8 * self.step_cost + 0.2 * compute_s / steps
         self._history.append((wall, sim_time))
         # The oldest tick kept is the last one at least window_s before this one: a full window.
