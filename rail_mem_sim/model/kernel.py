@@ -32,7 +32,7 @@ that on average when restarted at the first changed row while a change point cro
 mesh. Fixed factors joined at the moving element (the former twisted solve) could save at
 most that restart, and only for one change point at constant speed. The sweeps are
 latency-bound chains, so the free response and the unit responses are swept in pairs.
-Numba compiles the kernel on first use (about 30 s, then cached; see :mod:`._jit`).
+Numba compiles the kernel on first use (30-40 s, then ~2-3 s from the cache; :mod:`._jit`).
 
 Sign conventions: displacements down +, contact force ``F >= 0`` pushes the rail down and the
 wheel up, indentation ``delta > 0`` is compression, irregularity up +. Units SI.
