@@ -1,18 +1,23 @@
 """The one numba decorator of the physics core, with its compile cache outside the source tree.
 
-``NUMBA_CACHE_DIR`` must be set before numba is first imported; the default keeps the cache
-in ``${XDG_CACHE_HOME:-~/.cache}/rail_mem_sim/numba`` so that no cache file lands in the
-checkout (``env.sh`` exports the same path).
+Numba reads ``NUMBA_CACHE_DIR`` when it is first imported; without it (unset or empty) the
+cache would land in ``__pycache__`` beside the sources. The default here,
+``${XDG_CACHE_HOME:-~/.cache}/rail_mem_sim/numba``, is set before that import and, should
+something have imported numba earlier, in numba's config (``env.sh`` exports the same path).
 """
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-os.environ.setdefault("NUMBA_CACHE_DIR", str(
-    Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "rail_mem_sim" / "numba"))
+CACHE_DIR = os.environ.get("NUMBA_CACHE_DIR") or str(
+    Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "rail_mem_sim" / "numba")
+os.environ["NUMBA_CACHE_DIR"] = CACHE_DIR
 
 import numba  # noqa: E402  (after the cache location is set)
+
+if not numba.config.CACHE_DIR:      # numba was imported before this module
+    numba.config.CACHE_DIR = CACHE_DIR
 
 #: Compiled and cached; IEEE division (``x / 0`` is inf, no exception: zero pivots are found
 #: by their callers' checks and reported by return code).
