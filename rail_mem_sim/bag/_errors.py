@@ -5,6 +5,22 @@ import errno
 import os
 from pathlib import Path
 
+from rosbags.highlevel import AnyReaderError
+from rosbags.rosbag2 import ReaderError
+from rosbags.serde import SerdeError
+from rosbags.typesys import TypesysError
+
+#: What rosbags' readers, parsers and decoders raise on damaged bytes (they validate with
+#: asserts, index and decode as they go): each means "this part of the bag is damaged".
+DAMAGED = (AnyReaderError, ReaderError, SerdeError, TypesysError, KeyError, IndexError, ValueError,
+           TypeError, AssertionError, UnicodeDecodeError, EOFError)
+
+
+def describe(err: BaseException) -> str:
+    """An exception as one short line: its type, and its text cut at 200 characters."""
+    text = ' '.join(str(err).split())
+    return type(err).__name__ + (f': {text[:200]}' if text else '')
+
 
 class BagError(Exception):
     """A bag cannot be written or read; the message says which bag and why."""

@@ -5,19 +5,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
-from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.highlevel import AnyReader
 from rosbags.interfaces import Qos
 from rosbags.typesys import Stores, get_typestore
 
-from rail_mem_sim.bag._errors import BagError
+from rail_mem_sim.bag._errors import DAMAGED, BagError, describe
 from rail_mem_sim.bag._scan import (ScanResult, check_bag_dir, check_encoding, check_mcap_files,
                                     mcap_is_complete, read_metadata, scan_mcap, staged_files)
 from rail_mem_sim.bag._types import schema_store
 
 #: ``(topic, msgtype, log time ns, CDR bytes)``: a message as stored.
 RawMessage = tuple[str, str, int, bytes]
-
-
 @dataclass
 class BagMessage:
     """One message read from a bag, deserialised by rosbags."""
@@ -64,8 +62,9 @@ class BagReader:
         try:
             self._reader = AnyReader([self.path])
             self._reader.open()
-        except (AnyReaderError, OSError, KeyError, ValueError, TypeError) as err:
-            raise BagError(f'{self.path}: cannot read the bag: {err}') from None
+        except DAMAGED + (OSError,) as err:
+            self._reader = None
+            raise BagError(f'{self.path}: cannot read the bag: {describe(err)}') from None
         try:
             for conn in self._reader.connections:
                 check_encoding(self.path, conn.topic, conn.ext.serialization_format)
@@ -86,22 +85,10 @@ class BagReader:
     def _salvage(self, files: list[Path]) -> None:
         self._store = get_typestore(Stores.EMPTY)
         for file in files:
-            scan = ScanResult(file, complete=mcap_is_complete(file))
-            schemas, channels = {}, {}
-            for kind, rec in scan_mcap(file, scan):
-                if kind == 'schema':
-                    schemas[rec.id] = rec
-                elif kind == 'channel':
-                    schema = schemas[rec.schema_id]
-                    if schema.name not in self._store.fielddefs:
-                        schema_store(schema.data.decode('utf-8'), schema.name, self._store)
-                    channels[rec.id] = (rec.topic, schema.name)
-                elif rec.channel_id in channels:
-                    self._salvaged.append((*channels[rec.channel_id], rec.log_time, rec.data))
-            if not scan.complete:
-                self.warnings.append(
-                    f'{file.relative_to(self.path)} is unfinished (its writer did not close it): '
-                    f'read {scan.messages} messages from its complete chunks')
+            try:
+                self._salvage_file(file)
+            except DAMAGED as err:
+                raise BagError(f'{file}: damaged schema or channel records: {describe(err)}') from None
         if not (self.path / 'metadata.yaml').exists():
             self.warnings.append(f'{self.path}/metadata.yaml is missing')
         self.warnings.append(f'read {len(self._salvaged)} messages from the unfinished bag; '
@@ -109,6 +96,24 @@ class BagReader:
                              f'write the repaired bag elsewhere)')
         self._salvaged.sort(key=lambda m: m[2])
         self._qos = {topic: [] for topic, _, _, _ in self._salvaged}
+
+    def _salvage_file(self, file: Path) -> None:
+        scan = ScanResult(file, complete=mcap_is_complete(file))
+        schemas, channels = {}, {}
+        for kind, rec in scan_mcap(file, scan):
+            if kind == 'schema':
+                schemas[rec.id] = rec
+            elif kind == 'channel':
+                schema = schemas[rec.schema_id]
+                if schema.name not in self._store.fielddefs:
+                    schema_store(schema.data.decode('utf-8'), schema.name, self._store)
+                channels[rec.id] = (rec.topic, schema.name)
+            elif rec.channel_id in channels:
+                self._salvaged.append((*channels[rec.channel_id], rec.log_time, rec.data))
+        if not scan.complete:
+            self.warnings.append(
+                f'{file.relative_to(self.path)} is unfinished (its writer did not close it): '
+                f'read {scan.messages} messages from its complete chunks')
 
     @property
     def message_count(self) -> int:
@@ -127,13 +132,18 @@ class BagReader:
         try:
             for conn, stamp, raw in self._reader.messages(connections=conns):
                 yield conn.topic, conn.msgtype, stamp, raw
-        except (AnyReaderError, OSError, ValueError) as err:
-            raise BagError(f'{self.path}: cannot read the bag: {err}') from None
+        except DAMAGED + (OSError,) as err:
+            raise BagError(f'{self.path}: cannot read the bag: {describe(err)}') from None
 
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
         """Messages in log-time order, deserialised (only ``topics`` if given)."""
         for topic, msgtype, stamp, raw in self.raw_messages(topics):
-            yield BagMessage(topic, msgtype, stamp, self._store.deserialize_cdr(raw, msgtype))
+            try:
+                msg = self._store.deserialize_cdr(raw, msgtype)
+            except DAMAGED as err:
+                raise BagError(f'{self.path}: a {msgtype} message on {topic} at log time {stamp} ns '
+                               f'cannot be decoded (damaged bytes): {describe(err)}') from None
+            yield BagMessage(topic, msgtype, stamp, msg)
 
     def offered_qos(self) -> dict[str, list[Qos]]:
         """The QoS profiles stored per topic (empty lists for an unfinished bag)."""

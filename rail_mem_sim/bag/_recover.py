@@ -10,7 +10,7 @@ from typing import Any, Iterable
 from mcap.records import Schema as McapSchema
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from rail_mem_sim.bag._errors import BagError, BagExistsError
+from rail_mem_sim.bag._errors import DAMAGED, BagError, BagExistsError, describe
 from rail_mem_sim.bag._qos import channel_qos
 from rail_mem_sim.bag._scan import (ScanResult, check_bag_dir, check_mcap_files, mcap_is_complete,
                                     read_metadata, scan_mcap, staged_files)
@@ -73,9 +73,11 @@ def recover(path: str | Path, out: str | Path | None = None) -> RecoveryReport:
             info = write_metadata(target, _ordered(names))
         else:
             info = read_metadata(path)
-    except BaseException:
+    except BaseException as err:
         if out is not None:
             shutil.rmtree(target, ignore_errors=True)
+        if isinstance(err, DAMAGED) and not isinstance(err, BagError):
+            raise BagError(f'{path}: cannot recover the bag, its records are damaged: {describe(err)}') from None
         raise
     report.total_messages = info['message_count']
     for t in info['topics_with_message_count']:
