@@ -14,6 +14,7 @@ setup(
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('share/' + PACKAGE + '/config/schedules', glob('config/schedules/*.yaml')),
+        ('share/' + PACKAGE + '/config/sweeps', glob('config/sweeps/*.yaml')),
         ('share/' + PACKAGE + '/launch', glob('launch/*.py')),
         ('share/' + PACKAGE + '/msg_defs/msg', glob('msg_defs/msg/*.msg')),
     ],

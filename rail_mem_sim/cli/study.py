@@ -24,6 +24,7 @@ from typing import Sequence
 
 import numpy as np
 
+from rail_mem_sim.cli import sweep as sweep_cli
 from rail_mem_sim.cases.grids import (CONTACT_AMPLITUDES, BaseChange, contact_comparison_configs,
                                       grid_configs)
 from rail_mem_sim.model.params import ConfigError, ConfigWarning, check_run, load_config
@@ -152,6 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (created)")
     _add_jobs_option(p)
     p.set_defaults(func=cmd_figures)
+    sweep_cli.add_commands(sub)
     return parser
 
 

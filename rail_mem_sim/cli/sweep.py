@@ -168,20 +168,9 @@ def add_commands(subparsers: Any) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``sweep`` and ``sweep-report`` alone (``python -m rail_mem_sim.cli.sweep``)."""
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n')[0])
-    add_commands(parser.add_subparsers(dest='command', required=True, metavar='COMMAND'))
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except ConfigError as exc:
-        print(f'{PROG}: error: {exc}', file=sys.stderr)
-    except OSError as exc:
-        print(f'{PROG}: error: {exc.filename or ""}: {exc.strerror or exc}', file=sys.stderr)
-    except KeyboardInterrupt:
-        print(f'{PROG}: interrupted: rerun the same command to resume', file=sys.stderr)
-        return 130
-    return 2
+    """``rail-mem-study sweep ...`` / ``sweep-report ...`` (``python -m rail_mem_sim.cli.sweep``)."""
+    from rail_mem_sim.cli import study    # the one entry point: its error handling, its exit codes
+    return study.main(argv)
 
 
 if __name__ == '__main__':
