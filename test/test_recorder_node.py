@@ -229,7 +229,8 @@ def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path):
 
 @pytest.mark.filterwarnings('ignore::DeprecationWarning')
 def test_sim_node_as_fast_as_possible_loses_nothing(tmp_path):
-    # sim_node at real_time_factor 0 and a 500 Hz tick (about 3500 messages/s while running):
+    # sim_node at real_time_factor 0 and a 500 Hz tick (about 3500 messages/s while running; the
+    # run is long enough for several hundred ticks of the compiled step):
     # every message it reports published must be in the bag, by both readers. Paused (before
     # the recorder has matched) and finished, it publishes only sim/status: those status
     # messages may precede the match, so that topic is checked on its running ticks.
@@ -239,7 +240,7 @@ def test_sim_node_as_fast_as_possible_loses_nothing(tmp_path):
     sim = spawn([sys.executable, '-m', 'rail_mem_sim.nodes.sim_node', '--ros-args',
                  '-p', 'start_paused:=true', '-p', 'publish_when_finished:=false',
                  '-p', 'real_time_factor:=0.0', '-p', 'rate_hz:=500.0',
-                 '-p', 'solver.distance:=1800.0', '-p', 'transition.stiffness_ratio:=8.0'],
+                 '-p', 'solver.distance:=4000.0', '-p', 'transition.stiffness_ratio:=8.0'],
                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     wait_matched(recorder)
     subprocess.run([sys.executable, str(HERE / 'sim_driver.py')], check=True, timeout=90)
