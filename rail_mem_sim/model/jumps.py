@@ -9,6 +9,7 @@ analysis window, ``"S"`` (sustained) when an episode still starts within the las
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import asdict, dataclass
 from typing import Mapping
 
@@ -42,16 +43,21 @@ def episodes(position, in_contact, time=None) -> list[Episode]:
 
 
 class EpisodeTracker:
-    """Streaming episode detection over successive batches (same result as :func:`episodes`)."""
+    """Streaming episode detection over successive batches (same result as :func:`episodes`).
 
-    def __init__(self):
-        self.closed: list[Episode] = []
+    Its memory is bounded however long the run: it counts every episode but keeps only the last
+    ``keep`` closed ones (an endless run may have any number).
+    """
+
+    def __init__(self, keep: int = 1000):
+        self.closed: deque[Episode] = deque(maxlen=keep)
         self.open: Episode | None = None
+        self._closed_count = 0
 
     @property
     def count(self) -> int:
         """Number of episodes so far, the one in progress included."""
-        return len(self.closed) + (self.open is not None)
+        return self._closed_count + (self.open is not None)
 
     def update(self, position, in_contact, time=None) -> None:
         """Feed the next samples of the record."""
@@ -67,15 +73,18 @@ class EpisodeTracker:
             j = back[0]
             self.closed.append(Episode(self.open.start_position, self.open.start_time,
                                        position[j], time[j]))
+            self._closed_count += 1
             self.open = None
             position, contact, time = position[j:], contact[j:], time[j:]
         found = episodes(position, contact, time)
         if found and math.isnan(found[-1].end_position):
             self.open = found.pop()
         self.closed.extend(found)
+        self._closed_count += len(found)
 
     def all(self) -> list[Episode]:
-        return self.closed + ([self.open] if self.open is not None else [])
+        """The episodes kept (the last ``keep`` closed ones and the one in progress)."""
+        return list(self.closed) + ([self.open] if self.open is not None else [])
 
 
 def in_window(found: list[Episode], window_start: float) -> list[Episode]:

@@ -203,7 +203,8 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
        minimum=4, maximum=100000),
     _p("solver.dt", "float", 0.0005, "s", "Newmark time step", maximum=0.01, **_POS),
     _p("solver.distance", "float", 90.0, "m",
-       "Travel of the contact point at which the run ends", **_POS),
+       "Travel of the contact point at which the run ends; 0: unbounded (an endless run, as "
+       "sim_node runs by default; a study run needs a finite one)", **_NONNEG),
     _p("analysis.window_reference", "str", "transition", "",
        "Origin of the analysis window: the start of travel or the transition point x0",
        choices=("start", "transition")),
@@ -421,7 +422,8 @@ def _check_step_count(cfg: Mapping[str, Any]) -> None:
 
 def _warn_transition_out_of_reach(cfg: Mapping[str, Any]) -> None:
     front = cfg["solver.distance"] + cfg["mesh.length"] / 2.0
-    if cfg["transition.stiffness_ratio"] != 1.0 and cfg["transition.position"] > front:
+    endless = cfg["solver.distance"] == 0.0   # an endless run reaches every transition
+    if not endless and cfg["transition.stiffness_ratio"] != 1.0 and cfg["transition.position"] > front:
         warnings.warn(f"transition.stiffness_ratio={cfg['transition.stiffness_ratio']:g} has no "
                       f"effect: transition.position={cfg['transition.position']:g} m lies beyond "
                       f"the mesh front at the end of the run (solver.distance + mesh.length/2 = "
@@ -448,6 +450,10 @@ def check_run(config: Mapping[str, Any]) -> None:
     ConfigWarning
         When the sustained window covers the whole analysis window: every episode is class S.
     """
+    if config["solver.distance"] == 0.0:
+        raise ConfigError("solver.distance=0 is an endless run (sim_node's default), which never "
+                          "ends and so has no result to analyse: a study run needs "
+                          "solver.distance > 0 m")
     _check_step_count(config)
     layout = analysis_layout(config)
     if config["solver.distance"] <= layout["window_start"]:

@@ -98,7 +98,7 @@ class TrackVehicleModel:
                   kernel.P_DAMPING_SCALE: nm.damping_scale, kernel.P_REAR: rail.nodes[0],
                   kernel.P_LENGTH: rail.element_length,
                   kernel.P_MAX_ACCEL: cfg["vehicle.max_acceleration"],
-                  kernel.P_DISTANCE: cfg["solver.distance"],
+                  kernel.P_DISTANCE: cfg["solver.distance"] or math.inf,   # 0: endless
                   kernel.P_WAVELENGTH: cfg["irregularity.wavelength"],
                   kernel.P_RAMP: cfg["irregularity.ramp_length"], kernel.P_HERTZ: self.hertz,
                   kernel.P_LINEAR: self.contact_stiffness, kernel.P_STATIC_LOAD: self.static_load,
@@ -177,8 +177,9 @@ class TrackVehicleModel:
 
     @property
     def finished(self) -> bool:
-        """True once the contact point has travelled ``solver.distance``."""
-        return self.position >= self.config["solver.distance"] - 1e-9
+        """True once the contact point has travelled ``solver.distance`` (never if it is 0)."""
+        distance = self.config["solver.distance"]
+        return distance > 0.0 and self.position >= distance - 1e-9
 
     @property
     def transition_phase(self) -> int:
