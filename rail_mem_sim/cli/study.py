@@ -84,6 +84,8 @@ def cmd_table(args: argparse.Namespace) -> int:
     cells, _, wall = run_table(args.command, change, args.jobs)
     column = "speed_m_s" if args.command == "table3" else "stiffness_ratio"
     print(tables.to_markdown(cells, column))
+    if tables.wheel_count(cells) > 1:
+        print("\n" + tables.to_markdown_wheels(cells, column))
     print(f"{args.command}: {len(cells)} cases on {args.jobs} process(es) in {wall:.1f} s",
           file=sys.stderr)
     if args.json:

@@ -18,6 +18,9 @@ from rail_mem_sim.study.record import RunRecord
 CELL_FIELDS = ("amplitude_m", "speed_m_s", "stiffness_ratio",
                "jump_class", "jump_count", "daf", "paper_class")
 
+#: Per-wheel entries of a cell (``cell["wheels"]``, leading wheel first).
+WHEEL_CELL_FIELDS = ("offset_m", "jump_class", "jump_count", "daf")
+
 #: How a table's columns are labelled, by the case field that varies along them.
 COLUMN_LABELS = {
     "speed_m_s": lambda v: f"{v:g} m/s",
@@ -42,7 +45,8 @@ def cells(records: Iterable[RunRecord], table: str | None = None) -> list[dict[s
     for record in records:
         case, s = record.case, record.summary
         out.append({**case, "jump_class": s["jump_class"], "jump_count": s["jump_count"],
-                    "daf": s["daf"], "paper_class": published_class(case, table)})
+                    "daf": s["daf"], "paper_class": published_class(case, table),
+                    "wheels": [{k: w[k] for k in WHEEL_CELL_FIELDS} for w in s.get("wheels", [])]})
     return out
 
 
@@ -58,9 +62,11 @@ def match_count(cells: Iterable[Mapping[str, Any]]) -> tuple[int, int]:
 
 
 def to_json(cells: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """``{"cells": [...], "matches": k, "total": m}`` with the fields of :data:`CELL_FIELDS`."""
+    """``{"cells": [...], "matches": k, "total": m}`` with the fields of :data:`CELL_FIELDS`
+    (and ``wheels``, per wheel, for a vehicle with several)."""
     matches, total = match_count(cells)
-    return {"cells": [{f: c[f] for f in CELL_FIELDS} for c in cells],
+    fields = CELL_FIELDS + (("wheels",) if wheel_count(cells) > 1 else ())
+    return {"cells": [{f: c[f] for f in fields} for c in cells],
             "matches": matches, "total": total}
 
 
@@ -99,4 +105,28 @@ def to_markdown(cells: Sequence[Mapping[str, Any]], column: str) -> str:
     lines.append("")
     lines.append(f"Entries: model class / paper class (model DAF); bold = mismatch. "
                  f"Matches: {matches}/{total}.")
+    return "\n".join(lines)
+
+
+def wheel_count(cells: Sequence[Mapping[str, Any]]) -> int:
+    """The most wheels any cell reports (1 for the paper's single sprung mass)."""
+    return max((len(c.get("wheels", [])) for c in cells), default=1) or 1
+
+
+def to_markdown_wheels(cells: Sequence[Mapping[str, Any]], column: str) -> str:
+    """The paper's layout with every wheel: each entry lists ``class (DAF)`` per wheel, leading
+    wheel first, and a legend names the wheels by their offset behind the leading one."""
+    amplitudes = sorted({c["amplitude_m"] for c in cells})
+    values = sorted({c[column] for c in cells})
+    by_case = {(c["amplitude_m"], c[column]): c for c in cells}
+    label = COLUMN_LABELS[column]
+    lines = ["| amplitude | " + " | ".join(label(v) for v in values) + " |",
+             "|---" * (len(values) + 1) + "|"]
+    for a in amplitudes:
+        entries = [" · ".join(f"{w['jump_class']} ({w['daf']:.2f})" for w in by_case[a, v]["wheels"])
+                   if (a, v) in by_case else "" for v in values]
+        lines.append(f"| {a * 1e3:g} mm | " + " | ".join(entries) + " |")
+    offsets = next((c["wheels"] for c in cells if c.get("wheels")), [])
+    legend = ", ".join(f"w{i + 1} at r = {w['offset_m']:g} m" for i, w in enumerate(offsets))
+    lines += ["", f"Entries per wheel, leading first: class (DAF). Wheels: {legend}."]
     return "\n".join(lines)

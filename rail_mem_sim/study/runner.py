@@ -28,8 +28,13 @@ TIMESERIES_COLUMNS = (
     ('wheelset_displacement_m', 'wheelset_displacement'),
     ('in_contact', 'in_contact'),
 )
-#: Arrays every summary needs, kept whatever the caller asks for.
+#: Arrays every summary needs, kept whatever the caller asks for (per-wheel ones where the
+#: model has them).
 _SUMMARY_FIELDS = {'time', 'position', 'contact_force', 'in_contact'}
+_WHEEL_FIELDS = {'wheel_contact_force', 'wheel_in_contact'}
+#: Per-wheel entries of the summary's ``wheels`` list.
+WHEEL_KEYS = ('offset_m', 'static_load_N', 'max_contact_force_N', 'min_contact_force_N', 'daf',
+              'jump_count', 'jump_class', 'jump_positions_m')
 
 
 def simulate(config: Mapping[str, Any], fields: Sequence[str] = (),
@@ -52,7 +57,7 @@ def simulate(config: Mapping[str, Any], fields: Sequence[str] = (),
         The record (summary: the JSON of ``rail-mem-study run``) and the model at the end.
     """
     model = TrackVehicleModel(dict(config))  # starts from the steady state
-    keep = set(fields) | _SUMMARY_FIELDS
+    keep = set(fields) | _SUMMARY_FIELDS | (_WHEEL_FIELDS if _has_wheel_arrays(model) else set())
     chunks: dict[str, list[np.ndarray]] = {f: [] for f in keep}
     wall = 0.0
     while not model.finished:
@@ -64,11 +69,56 @@ def simulate(config: Mapping[str, Any], fields: Sequence[str] = (),
         if progress is not None:
             progress(model.position)
     arrays = {f: np.concatenate(v) if v else np.empty(0) for f, v in chunks.items()}
-    summary = summarize(arrays['position'], arrays['contact_force'], arrays['in_contact'],
-                        model.static_load, analysis_layout(config), arrays['time'])
+    summary = summarize_wheels(config, arrays, wheel_offsets(model), static_loads(model))
     summary.update(steps=int(arrays['position'].size), wall_time_s=wall)
     record = RunRecord(dict(config), plain(summary), {f: arrays[f] for f in fields})
     return record, model
+
+
+def _has_wheel_arrays(model: TrackVehicleModel) -> bool:
+    return hasattr(model, 'wheel_count')
+
+
+def wheel_offsets(model: TrackVehicleModel) -> list[float]:
+    """Moving-frame offsets r_i (m, <= 0) of the wheels, leading first."""
+    return [float(r) for r in getattr(model, 'wheel_offsets', [0.0])]
+
+
+def static_loads(model: TrackVehicleModel) -> list[float]:
+    """Static load of each wheel (N), leading first."""
+    return [float(w) for w in getattr(model, 'static_loads', [model.static_load])]
+
+
+def summarize_wheels(config: Mapping[str, Any], arrays: Mapping[str, np.ndarray],
+                     offsets: Sequence[float], loads: Sequence[float]) -> dict[str, Any]:
+    """The run's summary with ``wheels``: one entry per wheel, leading first.
+
+    Wheel i is at track position ``s + r_i``: its analysis window is the same stretch of
+    track, ending where the wheel ends. The top level is the leading wheel's summary, except,
+    with several wheels, ``daf``, ``jump_class`` (the worst wheel's), ``jump_count`` (the
+    sum) and the force extremes (over all wheels).
+    """
+    layout = analysis_layout(config)
+    forces = arrays.get('wheel_contact_force', np.asarray(arrays['contact_force'])[:, None])
+    contact = arrays.get('wheel_in_contact', np.asarray(arrays['in_contact'])[:, None])
+    per_wheel = [summarize(arrays['position'] + r, forces[:, i], contact[:, i], w,
+                           dict(layout, window_end=layout['window_end'] + r), arrays['time'])
+                 for i, (r, w) in enumerate(zip(offsets, loads))]
+    summary = dict(per_wheel[0])
+    if len(per_wheel) > 1:
+        worst = max(per_wheel, key=lambda s: _class_rank(s['jump_class']))
+        summary.update(daf=max(s['daf'] for s in per_wheel), jump_class=worst['jump_class'],
+                       jump_count=sum(s['jump_count'] for s in per_wheel),
+                       max_contact_force_N=max(s['max_contact_force_N'] for s in per_wheel),
+                       min_contact_force_N=min(s['min_contact_force_N'] for s in per_wheel))
+    summary['wheels'] = [{'offset_m': float(r), **{k: s[k] for k in WHEEL_KEYS[1:]}}
+                         for r, s in zip(offsets, per_wheel)]
+    return summary
+
+
+def _class_rank(jump_class: str) -> float:
+    """Order of severity: ``0`` < episode counts < ``S`` (sustained)."""
+    return math.inf if jump_class == 'S' else float(jump_class)
 
 
 def plain(value: Any) -> Any:
