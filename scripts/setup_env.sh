@@ -113,7 +113,7 @@ ensure_build() {
         # shellcheck disable=SC1091
         source "$VENV/bin/activate"
         mkdir -p log
-        if ! colcon --log-base log build --symlink-install --paths msg_defs . \
+        if ! colcon --log-base log build --symlink-install --paths msg_defs msg_defs/simulation_interfaces . \
             --build-base build --install-base install \
             --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
             --event-handlers console_direct- >log/setup_colcon_build.txt 2>&1; then

@@ -1,0 +1,42 @@
+# What a simulator offers of simulation_interfaces: the codes below, listed in `features`.
+
+# Entities and spawning.
+uint8 SPAWNING = 0
+uint8 DELETING = 1
+uint8 NAMED_POSES = 2
+uint8 POSE_BOUNDS = 3
+uint8 ENTITY_TAGS = 4
+uint8 ENTITY_BOUNDS = 5
+uint8 ENTITY_BOUNDS_BOX = 6
+uint8 ENTITY_BOUNDS_CONVEX = 7
+uint8 ENTITY_CATEGORIES = 8
+uint8 SPAWNING_RESOURCE_STRING = 9
+uint8 ENTITY_STATE_GETTING = 10
+uint8 ENTITY_STATE_SETTING = 11
+uint8 ENTITY_INFO_GETTING = 12
+uint8 ENTITY_INFO_SETTING = 13
+uint8 SPAWNABLES = 14
+
+# Simulation control.
+uint8 SIMULATION_RESET = 20            # ResetSimulation in at least one scope
+uint8 SIMULATION_RESET_TIME = 21       # ... with SCOPE_TIME alone
+uint8 SIMULATION_RESET_STATE = 22      # ... with SCOPE_STATE alone
+uint8 SIMULATION_RESET_SPAWNED = 23    # ... with SCOPE_SPAWNED alone
+uint8 SIMULATION_STATE_GETTING = 24    # GetSimulationState
+uint8 SIMULATION_STATE_SETTING = 25    # SetSimulationState
+uint8 SIMULATION_STATE_PAUSE = 26      # SetSimulationState to STATE_PAUSED
+uint8 STEP_SIMULATION_SINGLE = 31      # StepSimulation by one step
+uint8 STEP_SIMULATION_MULTIPLE = 32    # StepSimulation by several steps
+uint8 STEP_SIMULATION_ACTION = 33      # the SimulateSteps action
+
+# Worlds.
+uint8 WORLD_LOADING = 40
+uint8 WORLD_RESOURCE_STRING = 41
+uint8 WORLD_TAGS = 42
+uint8 WORLD_UNLOADING = 43
+uint8 WORLD_INFO_GETTING = 44
+uint8 AVAILABLE_WORLDS = 45
+
+uint16[] features          # the codes above that this simulator supports
+string[] spawn_formats     # file formats it can spawn from (none here)
+string custom_info         # free text: where to read more, versions
