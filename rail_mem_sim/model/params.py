@@ -25,7 +25,7 @@ import math
 import numbers
 import re
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
@@ -92,6 +92,9 @@ class Parameter:
         """Allowed range as a person reads it, e.g. ``(0, 500] m/s``."""
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "segments":
+            return (f"a list of {{start_m, stiffness_ratio}}, start_m increasing, stiffness_ratio "
+                    f"in {SEGMENT_RATIO.range_text()}")
         lo = "-inf" if self.minimum is None else f"{self.minimum:g}"
         hi = "inf" if self.maximum is None else f"{self.maximum:g}"
         left = "[" if self.minimum is not None and self.min_inclusive else "("
@@ -196,7 +199,38 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
     _p("irregularity.wavelength", "float", 1.0, "m", "Irregularity wavelength lambda",
        maximum=100.0, **_POS),
     _p("irregularity.ramp_length", "float", 3.0, "m",
-       "Length x_c over which the irregularity ramps in from zero", maximum=1000.0, **_POS),
+       "Length x_c over which the irregularity (any kind) ramps in from zero; 0 switches the "
+       "ramp off", maximum=1000.0, **_NONNEG),
+    # Issue 11 (MODEL.md section 11): random railhead profiles and a local dip.
+    _p("irregularity.kind", "str", "sine", "",
+       "Railhead profile: the paper's sine (irregularity.amplitude, .wavelength), a random "
+       "realisation of irregularity.spectrum, or none (a dip may be added to any)",
+       choices=("sine", "spectrum", "none")),
+    _p("irregularity.spectrum", "str", "fra4", "",
+       "Spectrum of irregularity.kind=spectrum: US FRA classes 1-6 (6 the best track) or the "
+       "German high-speed spectra of low and high interference",
+       choices=("fra1", "fra2", "fra3", "fra4", "fra5", "fra6", "german_low", "german_high")),
+    _p("irregularity.seed", "int", 0, "",
+       "Seed of the random phases of irregularity.kind=spectrum: one seed, one realisation",
+       **_NONNEG),
+    _p("irregularity.min_wavelength", "float", 1.0, "m",
+       "Shortest wavelength of the random profile's band, at least two elements",
+       maximum=1000.0, **_POS),
+    _p("irregularity.max_wavelength", "float", 50.0, "m",
+       "Longest wavelength of the random profile's band, > irregularity.min_wavelength",
+       maximum=1000.0, **_POS),
+    _p("irregularity.dip_depth", "float", 0.0, "m",
+       "Depth d of a cosine dip (weld or joint) added to any kind; 0: no dip", maximum=0.05,
+       **_NONNEG),
+    _p("irregularity.dip_length", "float", 1.0, "m", "Length L_d of the dip, at least two "
+       "elements", maximum=100.0, **_POS),
+    _p("irregularity.dip_position", "float", 0.0, "m",
+       "Start x_d of the dip along the track (x from the start of travel)",
+       minimum=-1.0e6, maximum=1.0e6),
+    _p("track.segments", "segments", [], "",
+       "Stiffness profile: a list of {start_m, stiffness_ratio} (n_j = k_j/k1 from start_m on, "
+       "k1 before the first; damping by transition.damping_rule), start_m increasing; empty: "
+       "the two-segment shorthand transition.position/stiffness_ratio"),
     _p("mesh.length", "float", 60.0, "m", "Length of the moving-element domain (load in the middle)",
        **_POS),
     _p("mesh.elements", "int", 600, "", "Number of equal elements (even: the load sits on a node)",
@@ -302,7 +336,42 @@ def _number(p: Parameter, value: Any) -> int | float:
     return value
 
 
+#: A segment's fields, checked as the parameters they stand beside.
+SEGMENT_START = Parameter("start_m", "float", 0.0, "m", "", minimum=-1.0e6, maximum=1.0e6)
+SEGMENT_RATIO = Parameter("stiffness_ratio", "float", 1.0, "", "", maximum=1000.0, **_POS)
+#: Most segments of one profile: a profile is a few change points, not a sampled field.
+MAX_SEGMENTS = 1000
+
+
+def _check_segments(p: Parameter, value: Any) -> list[dict[str, float]]:
+    """``track.segments`` as ``[{start_m, stiffness_ratio}]`` of floats, start_m increasing.
+    A string is read as YAML (a ROS parameter holds the flow list as text)."""
+    if isinstance(value, str):
+        value = _yaml(value, f"{p.name}={shown(value)}") if value.strip() else []
+    if not isinstance(value, (list, tuple)) or len(value) > MAX_SEGMENTS:
+        raise ConfigError(f"{p.name}={shown(value)} is not allowed: expected {p.range_text()} "
+                          f"(at most {MAX_SEGMENTS} segments)")
+    out: list[dict[str, float]] = []
+    for i, seg in enumerate(value):
+        where = f"{p.name}[{i}]"
+        if not isinstance(seg, Mapping) or set(seg) != {"start_m", "stiffness_ratio"}:
+            raise ConfigError(f"{where}={shown(seg)} is not allowed: expected a mapping of "
+                              f"exactly start_m (m) and stiffness_ratio, e.g. "
+                              f"{{start_m: 40, stiffness_ratio: 8}}")
+        fields = {f.name: _check_value(replace(f, name=f"{where}.{f.name}"), seg[f.name])
+                  for f in (SEGMENT_START, SEGMENT_RATIO)}
+        if out and fields["start_m"] <= out[-1]["start_m"]:
+            how = "overlaps" if fields["start_m"] == out[-1]["start_m"] else "is unsorted against"
+            raise ConfigError(f"{where}.start_m={fields['start_m']:g} m {how} "
+                              f"{p.name}[{i - 1}].start_m={out[-1]['start_m']:g} m: each "
+                              f"segment runs to the next start, so start_m must increase")
+        out.append(fields)
+    return out
+
+
 def _check_value(p: Parameter, value: Any) -> Any:
+    if p.kind == "segments":
+        return _check_segments(p, value)
     if p.kind == "str":
         if not isinstance(value, str) or value not in p.choices:
             raise ConfigError(f"{p.name}={shown(value)} is not allowed: expected {p.range_text()}")
@@ -350,7 +419,62 @@ def decay_rate(stiffness: float, flexural_rigidity: float) -> float:
 
 
 def _softest_stiffness(cfg: Mapping[str, Any]) -> float:
-    return cfg["foundation.stiffness"] * min(1.0, cfg["transition.stiffness_ratio"])
+    ratios = [s["stiffness_ratio"] for s in cfg["track.segments"]]
+    return cfg["foundation.stiffness"] * min(1.0, cfg["transition.stiffness_ratio"], *ratios)
+
+
+#: Element length (m) of the default mesh (60 m / 600): the one judged against when the mesh
+#: is left to be chosen automatically (mesh.length or mesh.elements 0).
+DEFAULT_ELEMENT_LENGTH = 0.1
+
+
+def element_length(cfg: Mapping[str, Any]) -> float:
+    """mesh.length / mesh.elements (m), or :data:`DEFAULT_ELEMENT_LENGTH` for an automatic mesh."""
+    length, elements = cfg["mesh.length"], cfg["mesh.elements"]
+    return length / elements if length > 0 and elements > 0 else DEFAULT_ELEMENT_LENGTH
+
+
+def sampled_wavelengths(cfg: Mapping[str, Any]) -> dict[str, float]:
+    """The wavelengths (m) the railhead profile in use holds, by the key that sets each: the
+    sine's, the shortest of a spectrum's band, the dip's length."""
+    kind, out = cfg["irregularity.kind"], {}
+    if kind == "sine" and cfg["irregularity.amplitude"] > 0.0:
+        out["irregularity.wavelength"] = cfg["irregularity.wavelength"]
+    elif kind == "spectrum":
+        out["irregularity.min_wavelength"] = cfg["irregularity.min_wavelength"]
+    if cfg["irregularity.dip_depth"] > 0.0:
+        out["irregularity.dip_length"] = cfg["irregularity.dip_length"]
+    return out
+
+
+def _stepped(cfg: Mapping[str, Any]) -> bool:
+    """True when the foundation changes along the track (a transition or segments)."""
+    return cfg["transition.stiffness_ratio"] != 1.0 or bool(cfg["track.segments"])
+
+
+def _check_track(cfg: Mapping[str, Any]) -> None:
+    """One stiffness profile: the segments or the two-segment shorthand, not both."""
+    ratio = cfg["transition.stiffness_ratio"]
+    if cfg["track.segments"] and ratio != 1.0:
+        raise ConfigError(f"track.segments={shown(cfg['track.segments'])} and "
+                          f"transition.stiffness_ratio={ratio:g} are two stiffness profiles at "
+                          f"once: give the segments alone (transition.stiffness_ratio=1) or the "
+                          f"shorthand alone (track.segments=[])")
+
+
+def _check_irregularity(cfg: Mapping[str, Any]) -> None:
+    """A band of positive width; no wavelength in use shorter than two elements."""
+    lo, hi = cfg["irregularity.min_wavelength"], cfg["irregularity.max_wavelength"]
+    if lo >= hi:
+        raise ConfigError(f"irregularity.min_wavelength={lo:g} m is not below "
+                          f"irregularity.max_wavelength={hi:g} m: the band of a random profile "
+                          f"needs min_wavelength < max_wavelength")
+    element = element_length(cfg)
+    for key, wavelength in sampled_wavelengths(cfg).items():
+        if wavelength < 2.0 * element:
+            raise ConfigError(f"{key}={wavelength:g} m is shorter than two elements (element "
+                              f"length {element:.4g} m) and the mesh cannot carry it: allowed "
+                              f"{key} >= {2.0 * element:.4g} m, or a finer mesh")
 
 
 def _check_speed(cfg: Mapping[str, Any]) -> None:
@@ -385,12 +509,13 @@ def _check_time_step(cfg: Mapping[str, Any]) -> None:
     :data:`MIN_STEPS_PER_WAVELENGTH` steps per wavelength. A smooth uniform track has nothing
     to sample: its moving-frame steady state holds at any Δt (test_model_analytic: within 1 %
     at 350 m/s, 0.175 m per step)."""
-    v, dt, wavelength = cfg["vehicle.speed"], cfg["solver.dt"], cfg["irregularity.wavelength"]
-    rough = cfg["irregularity.amplitude"] > 0.0
-    if not rough and cfg["transition.stiffness_ratio"] == 1.0:
+    v, dt, waves = cfg["vehicle.speed"], cfg["solver.dt"], sampled_wavelengths(cfg)
+    rough = bool(waves)
+    if not rough and not _stepped(cfg):
         return
-    element = cfg["mesh.length"] / cfg["mesh.elements"]
-    dt_max = min(element, wavelength / MIN_STEPS_PER_WAVELENGTH if rough else math.inf) / v
+    key, wavelength = min(waves.items(), key=lambda kv: kv[1], default=("", math.inf))
+    element = element_length(cfg)
+    dt_max = min(element, wavelength / MIN_STEPS_PER_WAVELENGTH) / v
     if dt <= dt_max * (1.0 + 1e-12):
         return
     if v * dt > element:
@@ -398,7 +523,7 @@ def _check_time_step(cfg: Mapping[str, Any]) -> None:
                f"(mesh.length/mesh.elements = {element:.4g} m)")
     else:
         why = (f"{wavelength / (v * dt):.3g} steps per irregularity wavelength "
-               f"({wavelength:g} m), fewer than {MIN_STEPS_PER_WAVELENGTH}")
+               f"({key}={wavelength:g} m), fewer than {MIN_STEPS_PER_WAVELENGTH}")
     what = "an irregularity" if rough else "a transition"
     raise ConfigError(f"solver.dt={dt!r} s is too large at vehicle.speed={v:g} m/s with {what}: "
                       f"{why}; the moving transition and the irregularity are sampled once per "
@@ -434,6 +559,8 @@ def _check_cross(cfg: dict[str, Any]) -> None:
     """The checks between parameters, in the order a person fixes them."""
     _check_speed(cfg)
     _check_mesh(cfg)
+    _check_track(cfg)
+    _check_irregularity(cfg)
     _check_time_step(cfg)
     _warn_transition_out_of_reach(cfg)
 

@@ -1,7 +1,9 @@
 """ROS parameter declarations derived from the model's parameter schema.
 
 The schema (:mod:`rail_mem_sim.model.params`) is the one source of truth: names, units,
-defaults, ranges and descriptions of the ROS parameters all come from it.
+defaults, ranges and descriptions of the ROS parameters all come from it. A list-valued key
+(``track.segments``) is a string parameter holding its YAML flow list, e.g.
+``"[{start_m: 40, stiffness_ratio: 8}]"``; the schema reads that text as the list.
 """
 from __future__ import annotations
 
@@ -15,12 +17,13 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter
 
-from rail_mem_sim.model.params import (DISCRETISATION_KEYS, SCHEMA, ConfigError, Parameter, iter_schema,
-                                       read_yaml, validate)
+from rail_mem_sim.model.params import (DISCRETISATION_KEYS, SCHEMA, ConfigError, Parameter, check_values,
+                                       iter_schema, read_yaml, validate)
 
 _ROS_TYPES = {'float': ParameterType.PARAMETER_DOUBLE,
               'int': ParameterType.PARAMETER_INTEGER,
-              'str': ParameterType.PARAMETER_STRING}
+              'str': ParameterType.PARAMETER_STRING,
+              'segments': ParameterType.PARAMETER_STRING}
 
 
 def is_read_only(p: Parameter) -> bool:
@@ -63,10 +66,10 @@ def declare_model_parameters(node: Node, config: Mapping[str, Any]) -> dict[str,
     Returns the validated configuration; raises ConfigError.
     """
     for p in iter_schema():
-        declare_lenient(node, p.name, config[p.name])
+        declare_lenient(node, p.name, schema_value(p.name, config[p.name]))
     validated = validate(model_values(node.get_parameters(list(SCHEMA))))
     for p in iter_schema():
-        pin(node, descriptor(p), validated[p.name])
+        pin(node, descriptor(p), schema_value(p.name, validated[p.name]))
     return validated
 
 
@@ -112,8 +115,12 @@ def integers_as_floats(node: Node, params: list[RosParameter]) -> list[RosParame
 
 
 def schema_value(name: str, value: Any) -> Any:
-    """``value`` with the ROS type of schema parameter ``name`` (70 -> 70.0 for a float)."""
+    """``value`` with the ROS type of schema parameter ``name``: 70 -> 70.0 for a float, a
+    list of segments -> the text of its YAML flow list."""
     p = SCHEMA.get(name)
+    if p is not None and p.kind == 'segments' and not isinstance(value, str):
+        return yaml.safe_dump([dict(segment) for segment in value], default_flow_style=True,
+                              width=math.inf).strip()
     return as_declared_type(_ROS_TYPES[p.kind], value) if p else value
 
 
@@ -176,9 +183,18 @@ def _applies(section: str, node_fqn: str) -> bool:
 
 
 def model_values(params: Iterable[RosParameter]) -> dict[str, Any]:
-    """Schema-keyed values of the given ROS parameters (others are left out)."""
-    names = {p.name for p in iter_schema()}
-    return {p.name: p.value for p in params if p.name in names}
+    """Schema-keyed values of the given ROS parameters (others are left out); the text of a
+    list-valued key read as its list (left as text when it is not one, for validate to say)."""
+    return {p.name: _from_ros(p.name, p.value) for p in params if p.name in SCHEMA}
+
+
+def _from_ros(name: str, value: Any) -> Any:
+    if SCHEMA[name].kind != 'segments':
+        return value
+    try:
+        return check_values({name: value})[name]
+    except ConfigError:
+        return value
 
 
 def yaml_text(value: Any) -> str:
