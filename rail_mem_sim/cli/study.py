@@ -6,6 +6,7 @@ Commands
 ``table3``   the paper's Table 3 grid (uniform track), model beside paper.
 ``table5``   the paper's Table 5 grid (stiffness transition at 90 m/s), model beside paper.
 ``figures``  PNG plots in the manner of the paper's Figures 3-7.
+``profile``  the railhead profile a run would see, as CSV (and a PNG beside its PSD).
 
 Progress goes to stderr, results to stdout; a bad input ends with a one-line message
 (``rail-mem-study: error: ...``) and exit code 2 before any run; a legal but dubious one is
@@ -60,6 +61,72 @@ def cmd_run(args: argparse.Namespace) -> int:
     json.dump(summary, sys.stdout, allow_nan=False)
     sys.stdout.write("\n")
     return 0
+
+
+# --------------------------------------------------------------------------- railhead profile
+
+#: Largest spacing (m) of the profile's samples, and the longest profile written (100 km is
+#: 2 million rows; more is a slip, not a track).
+PROFILE_SPACING, PROFILE_MAX_LENGTH = 0.05, 1.0e5
+
+
+def profile_length(text: str) -> float:
+    """``--length`` in m: a number in (0, PROFILE_MAX_LENGTH]; ConfigError otherwise."""
+    try:
+        length = float(text)
+    except ValueError:
+        length = float("nan")
+    if not 0.0 < length <= PROFILE_MAX_LENGTH:   # NaN fails too
+        raise ConfigError(f"--length={text!r} is not allowed: expected a track length in "
+                          f"(0, {PROFILE_MAX_LENGTH:g}] m")
+    return length
+
+
+def profile_positions(length: float) -> np.ndarray:
+    """Equally spaced positions from 0 to ``length`` (m), at most PROFILE_SPACING apart."""
+    return np.linspace(0.0, length, int(np.ceil(length / PROFILE_SPACING)) + 1)
+
+
+def cmd_profile(args: argparse.Namespace) -> int:
+    from rail_mem_sim.model import irregularity   # compiled evaluation only when asked for
+    length = profile_length(args.length)
+    config = load_config(args.config, args.set)
+    _output_path(args.csv)
+    _output_path(args.png)
+    x = profile_positions(length)
+    spec, terms = irregularity.railhead_from_config(config)
+    height = irregularity.railhead_heights(x, spec, terms)
+    period = 2.0 * np.pi / spec[irregularity.I_DOMEGA] if terms.shape[1] else np.inf
+    if length > period:
+        warnings.warn(f"--length={length:g} m is longer than the realisation's period {period:.6g} m "
+                      f"(set by solver.distance + mesh.length): the profile repeats", ConfigWarning)
+    with open(args.csv, "w", encoding="utf-8") as fh:
+        fh.write("x_m,height_m\n")
+        fh.writelines(f"{a!r},{b!r}\n" for a, b in zip(x.tolist(), height.tolist()))
+    print(args.csv)
+    if args.png:
+        from rail_mem_sim.report import profiles  # matplotlib only when a plot is asked for
+        target = None
+        if config["irregularity.kind"] == "spectrum":
+            omega = np.geomspace(*irregularity.band(config["irregularity.min_wavelength"],
+                                                    config["irregularity.max_wavelength"]), 400)
+            target = (omega, irregularity.SPECTRA[config["irregularity.spectrum"]](omega))
+        print(profiles.plot_railhead_profile(x, height, args.png, target,
+                                             title=_profile_title(config)))
+    return 0
+
+
+def _profile_title(config: dict) -> str:
+    kind = config["irregularity.kind"]
+    what = {"sine": f"sine, a = {config['irregularity.amplitude'] * 1e3:g} mm, lambda = "
+                    f"{config['irregularity.wavelength']:g} m",
+            "spectrum": f"{config['irregularity.spectrum']}, seed {config['irregularity.seed']}, "
+                        f"{config['irregularity.min_wavelength']:g}-"
+                        f"{config['irregularity.max_wavelength']:g} m",
+            "none": "no irregularity"}[kind]
+    dip = (f", dip {config['irregularity.dip_depth'] * 1e3:g} mm over "
+           f"{config['irregularity.dip_length']:g} m" if config["irregularity.dip_depth"] > 0 else "")
+    return f"Railhead profile: {what}{dip}"
 
 
 # --------------------------------------------------------------------------- the paper's grids
@@ -155,6 +222,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", required=True, help="output folder (created)")
     _add_jobs_option(p)
     p.set_defaults(func=cmd_figures)
+
+    p = sub.add_parser("profile", help="the railhead profile a run would see, CSV (and PNG)",
+                       description="Write the railhead height that a run of this configuration "
+                       "would see, x from 0 to --length at most "
+                       f"{PROFILE_SPACING:g} m apart, as CSV columns x_m,height_m (the model's "
+                       "own evaluation); --png plots it beside its Welch PSD and the target "
+                       "spectrum. Nothing is simulated.")
+    _add_config_options(p)
+    p.add_argument("--length", metavar="M", required=True, help="metres of track from x = 0")
+    p.add_argument("--csv", metavar="FILE", required=True, help="output CSV file")
+    p.add_argument("--png", metavar="FILE", help="also plot the profile and its PSD")
+    p.set_defaults(func=cmd_profile)
     sweep_cli.add_commands(sub)
     return parser
 
