@@ -27,7 +27,11 @@ def contact(tick, run_id=0, steps=10):
                 position=0.045 * idx, contact_force=30000.0 + idx, indentation=1e-6 * idx,
                 irregularity=-1e-4 * idx, rail_deflection=1e-3 + 1e-7 * idx,
                 in_contact=(idx.astype(int) % 4 != 0),
-                max_contact_force=30000.0 + idx[-1], episode_count=tick)
+                max_contact_force=30000.0 + idx[-1], episode_count=tick, wheel_count=1,
+                wheel_offsets=np.zeros(1), wheel_static_loads=np.full(1, 31781.0),
+                wheel_contact_force=30000.0 + idx, wheel_indentation=1e-6 * idx,
+                wheel_irregularity=-1e-4 * idx, wheel_rail_deflection=1e-3 + 1e-7 * idx,
+                wheel_in_contact=(idx.astype(int) % 4 != 0))
     return ts.serialize_cdr(msg, CS)
 
 

@@ -19,3 +19,15 @@ float64[] rail_deflection       # [m] rail deflection at the contact point r = 0
 bool[] in_contact               # false while the wheel is off the rail (jumping)
 float64 max_contact_force       # [N] maximum of contact_force over this tick
 uint32 episode_count            # running count of loss-of-contact episodes in this run
+
+# Every wheel, for vehicles with several (the fields above are the leading wheel's). Bags
+# recorded before these fields existed have none: read them as one wheel at r = 0.
+uint32 wheel_count              # wheels of the vehicle, leading first
+float64[] wheel_offsets         # r_i [m] of each wheel in the moving frame (leading 0, others < 0)
+float64[] wheel_static_loads    # [N] static load of each wheel
+# Per step and wheel, step-major: entry k * wheel_count + i is step k of wheel i.
+float64[] wheel_contact_force   # [N]
+float64[] wheel_indentation     # [m]
+float64[] wheel_irregularity    # [m] railhead height under each wheel (at x = s + r_i)
+float64[] wheel_rail_deflection # [m] rail deflection under each wheel, positive downward
+bool[] wheel_in_contact         # false while that wheel is off the rail

@@ -3,9 +3,12 @@
 Topics (sign convention of rail_mem_sim_msgs: displacements positive downward):
 ``rail/deflection``, ``vehicle/state``, ``contact/state`` (every Newmark step of the tick),
 ``contact/jumping`` (true while the wheel is off the rail), ``sim/status``, ``sim/run_info``
-(transient local) and ``/clock`` (unless ``publish_clock`` is false). Services: ``sim/reset``
-(std_srvs/Trigger) and ``sim/pause`` (std_srvs/SetBool). Every model parameter is a ROS parameter
-under its schema name.
+(transient local) and ``/clock`` (unless ``publish_clock`` is false); of standard types
+``contact/wrench`` (geometry_msgs/WrenchStamped, one per wheel), ``sim/markers``
+(visualization_msgs/MarkerArray, 10 Hz) and ``/diagnostics`` (1 Hz). Services: the ROS 2
+simulation_interfaces standard under ``sim/`` (see :mod:`.sim_control`) and the shortcuts
+``sim/reset`` (std_srvs/Trigger) and ``sim/pause`` (std_srvs/SetBool). Every model parameter is
+a ROS parameter under its schema name; ``solver.distance`` is 0 (an endless run) unless set.
 
 It warns when it falls behind the requested real-time factor (``behind`` in sim/status), when
 another node publishes /clock, and when another node has its fully-qualified name.
@@ -13,11 +16,13 @@ another node publishes /clock, and when another node has its fully-qualified nam
 from __future__ import annotations
 
 import array
+import contextlib
 import math
 import signal
 import sys
 import time
-from typing import Any, Sequence
+import warnings
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 import rclpy
@@ -25,15 +30,21 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, Paramete
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
+from simulation_interfaces.msg import SimulationState
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import MarkerArray
 
 from rail_mem_sim import contract
-from rail_mem_sim.model.params import SCHEMA, ConfigError, defaults, load_config, validate
+from rail_mem_sim.model.params import SCHEMA, ConfigError, ConfigWarning, check_run, defaults, load_config, validate
 from rail_mem_sim.model.solver import TrackVehicleModel
+from rail_mem_sim.nodes import standard_topics
 from rail_mem_sim.nodes.pacing import StepPacer
 from rail_mem_sim.nodes.interfaces import profile
+from rail_mem_sim.nodes.sim_control import SimulationControl
 from rail_mem_sim.nodes.ros_params import (declare_lenient, declare_model_parameters, integers_as_floats,
                                            model_values, params_file_problem, params_files, pin, yaml_text)
 from rail_mem_sim.nodes.spinning import spin_until_shutdown
@@ -41,6 +52,10 @@ from rail_mem_sim_msgs.msg import ContactState, RailDeflection, RunInfo, SimStat
 
 #: Seconds between looks at the ROS graph for other /clock publishers and namesakes.
 GRAPH_CHECK_PERIOD_S = 1.0
+#: Steps taken per model call when stepping on request (StepSimulation), each published.
+STEP_CHUNK = 2000
+#: sim_node runs an endless track unless solver.distance is set (the schema's 90 m is the study's).
+NODE_DISTANCE = 0.0
 
 
 def _node_parameter(name: str, ros_type: int, description: str, allowed: str,
@@ -80,6 +95,12 @@ NODE_PARAMETERS = {
 }
 
 
+#: ContactState per-wheel arrays and the one-wheel StepBatch field each falls back to.
+WHEEL_FIELDS = (('wheel_contact_force', 'contact_force'), ('wheel_indentation', 'indentation'),
+                ('wheel_irregularity', 'irregularity'), ('wheel_rail_deflection', 'rail_deflection_contact'),
+                ('wheel_in_contact', 'in_contact'))
+
+
 def _doubles(values: np.ndarray) -> array.array:
     out = array.array('d')
     out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
@@ -96,8 +117,11 @@ class SimNode(Node):
         self.rate_hz = float(self.get_parameter('rate_hz').value)
         self.run_id, self.revision, self.clock_offset = 0, 0, 0.0
         self.paused = bool(self.get_parameter('start_paused').value)
+        self.stopped = False      # simulation_interfaces' STOPPED: paused at a fresh start
         self.last_error = ''
-        self.model = TrackVehicleModel(self.config)
+        self.wheel_off_rail = False
+        with self._config_warnings_logged():
+            self.model = TrackVehicleModel(self.config)
         self.pacer = StepPacer(self.config['solver.dt'], self.rate_hz,
                                self.get_parameter('real_time_factor').value)
         self._make_interfaces()
@@ -124,9 +148,28 @@ class SimNode(Node):
             for name, (default, descriptor) in NODE_PARAMETERS.items():
                 pin(self, descriptor, declare_lenient(self, name, default))
             config_file = self.get_parameter('config_file').value
-            return declare_model_parameters(self, load_config(config_file) if config_file else defaults())
+            base = load_config(config_file) if config_file else {**defaults(), 'solver.distance': NODE_DISTANCE}
+            with self._config_warnings_logged():
+                config = declare_model_parameters(self, base)
+                _check_finite_run(config)
+            return config
         except (ConfigError, OSError) as err:
             raise SystemExit(f'sim_node: invalid configuration: {err}') from None
+
+    @contextlib.contextmanager
+    def _config_warnings_logged(self, log: bool = True) -> Iterator[None]:
+        """ConfigWarnings of the block go to the node's logger (each once), not to stderr in
+        Python's warning format; ``log=False`` drops them (a candidate that is not applied)."""
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter('always', ConfigWarning)
+            yield
+        seen = set()
+        for w in caught:
+            if not issubclass(w.category, ConfigWarning):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            elif log and str(w.message) not in seen:
+                seen.add(str(w.message))
+                self.get_logger().warning(f'configuration: {w.message}')
 
     def _make_interfaces(self) -> None:
         def publisher(msg_class, topic: contract.Topic):
@@ -142,10 +185,29 @@ class SimNode(Node):
                                              self.pub_jumping, self.pub_status, self.pub_run_info,
                                              self.pub_clock) if pub is not None)
         self.published = {pub.topic_name: 0 for pub in self.streams}
+        self.pub_markers = publisher(MarkerArray, contract.MARKERS)
+        self.pub_diagnostics = publisher(DiagnosticArray, contract.DIAGNOSTICS)
+        self._make_wrench_publishers()
         self.create_service(Trigger, contract.RESET_SERVICE, self._on_reset)
         self.create_service(SetBool, contract.PAUSE_SERVICE, self._on_pause)
+        self.control = SimulationControl(self, self, self.config['solver.dt'])
         self.timer = self.create_timer(1.0 / self.rate_hz, self._on_tick)
         self.graph_timer = self.create_timer(GRAPH_CHECK_PERIOD_S, self._on_graph_check)
+        self.markers_timer = self.create_timer(contract.MARKERS_PERIOD_S, self._on_markers)
+        self.diagnostics_timer = self.create_timer(contract.DIAGNOSTICS_PERIOD_S, self._on_diagnostics)
+
+    def _make_wrench_publishers(self) -> None:
+        """One WrenchStamped publisher per wheel of the current model (kept across resets that
+        keep the wheel count; a new count gets new topics)."""
+        count = int(getattr(self.model, 'wheel_count', 1))
+        old = getattr(self, 'pub_wrenches', ())
+        if len(old) == count:
+            return
+        for pub in old:
+            self.destroy_publisher(pub)
+        self.pub_wrenches = tuple(
+            self.create_publisher(WrenchStamped, topic.name, profile(topic))
+            for topic in (contract.wrench_topic(i, count) for i in range(count)))
 
     # --- parameters --------------------------------------------------------------------------
     def _as_declared_types(self, params):
@@ -155,7 +217,8 @@ class SimNode(Node):
         candidate = dict(self.config)
         candidate.update(model_values(params))
         try:
-            validate(candidate)
+            with self._config_warnings_logged(log=False):   # said once, when it is applied
+                validate(candidate)
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
         return SetParametersResult(successful=True)
@@ -168,7 +231,8 @@ class SimNode(Node):
                 self.pacer.restart(time.monotonic(), self.model.steps)
         if not changes:
             return
-        self.config = validate({**self.config, **changes})
+        with self._config_warnings_logged():
+            self.config = validate({**self.config, **changes})
         applied, pending = [], []
         for name, value in changes.items():
             # A finished run cannot change any more: the new value shapes the next run only.
@@ -187,26 +251,82 @@ class SimNode(Node):
 
     # --- services ----------------------------------------------------------------------------
     def _on_reset(self, request, response):
-        self.clock_offset += self.model.time
-        self.model = TrackVehicleModel(self.config)
-        self.run_id += 1
-        self.revision = 0
-        self.last_error = ''
-        self.pacer.restart(time.monotonic(), 0)
-        self._publish_run_info('reset')
-        response.success, response.message = True, f'run {self.run_id} started from the steady state'
-        self.get_logger().info(response.message)
+        problem = self._busy_stepping() or self.reset_run()
+        response.success = not problem
+        response.message = problem or f'run {self.run_id} started from the steady state'
         return response
 
     def _on_pause(self, request, response):
-        if not request.data and self.last_error:
-            response.success = False
-            response.message = f'cannot resume after a numerical failure ({self.last_error}): call sim/reset'
-            return response
-        self.paused = bool(request.data)
-        self.pacer.restart(time.monotonic(), self.model.steps)
-        response.success, response.message = True, 'paused' if self.paused else 'running'
+        target = SimulationState.STATE_PAUSED if request.data else SimulationState.STATE_PLAYING
+        problem = '' if target == self.state else (self._busy_stepping() or self.set_state(target))
+        response.success = not problem
+        response.message = problem or ('paused' if self.paused else 'running')
         return response
+
+    def _busy_stepping(self) -> str:
+        return 'a SimulateSteps goal is stepping: wait for it or cancel it' if self.control.stepping else ''
+
+    # --- the simulator of simulation_interfaces (sim_control.Simulator) -------------------------
+    @property
+    def state(self) -> int:
+        """simulation_interfaces' SimulationState of the run."""
+        if self.stopped:
+            return SimulationState.STATE_STOPPED
+        return SimulationState.STATE_PAUSED if self.paused else SimulationState.STATE_PLAYING
+
+    def set_state(self, state: int) -> str:
+        """Play, pause or stop (pause at a fresh start); '' or why not."""
+        if state == SimulationState.STATE_STOPPED:
+            problem = self.reset_run()
+            if not problem:
+                self.paused = self.stopped = True
+            return problem
+        if state == SimulationState.STATE_PLAYING and self.last_error:
+            return f'cannot resume after a numerical failure ({self.last_error}): reset first (sim/reset)'
+        self.paused, self.stopped = state == SimulationState.STATE_PAUSED, False
+        self.pacer.restart(time.monotonic(), self.model.steps)
+        self.get_logger().info('paused' if self.paused else 'running')
+        return ''
+
+    def step_paused(self, steps: int) -> tuple[int, str]:
+        """Advance ``steps`` solver steps now (paused), publishing each; the steps taken and ''
+        or why it stopped short."""
+        done = 0
+        while done < steps and not (self.model.finished or self.last_error):
+            taken, _ = self._advance(min(STEP_CHUNK, steps - done))
+            if not taken:
+                break
+            done += taken
+        self.stopped = False
+        self._publish_state()
+        self._publish_status()
+        if done < steps:
+            return done, self.last_error or 'the run reached solver.distance: reset to go on'
+        return done, ''
+
+    def step_cost(self) -> float:
+        return self.pacer.step_cost
+
+    def reset_run(self) -> str:
+        """A new run from the steady state at the current parameters; '' or why not."""
+        try:
+            with self._config_warnings_logged():
+                _check_finite_run(self.config)
+                model = TrackVehicleModel(self.config)
+        except ConfigError as err:
+            return f'cannot reset: {err}'
+        self.clock_offset += self.model.time
+        self.model = model
+        self._make_wrench_publishers()
+        self.stopped = False
+        self.run_id += 1
+        self.revision = 0
+        self.last_error = ''
+        self.wheel_off_rail = False
+        self.pacer.restart(time.monotonic(), 0)
+        self._publish_run_info('reset')
+        self.get_logger().info(f'run {self.run_id} started from the steady state')
+        return ''
 
     # --- the loop ----------------------------------------------------------------------------
     def _on_tick(self) -> None:
@@ -214,6 +334,12 @@ class SimNode(Node):
 
     def _on_graph_check(self) -> None:
         self._unless_shutting_down(self._check_graph)
+
+    def _on_markers(self) -> None:
+        self._unless_shutting_down(self._publish_markers)
+
+    def _on_diagnostics(self) -> None:
+        self._unless_shutting_down(self._publish_diagnostics)
 
     def _unless_shutting_down(self, work) -> None:
         try:
@@ -224,6 +350,7 @@ class SimNode(Node):
                 raise
 
     def _tick(self) -> None:
+        self.control.run_job(1.0 / self.rate_hz)
         now = time.monotonic()
         running = not (self.paused or self.model.finished)
         steps, compute_s = 0, 0.0
@@ -292,7 +419,7 @@ class SimNode(Node):
     # --- publishing --------------------------------------------------------------------------
     def _send(self, publisher, msg) -> None:
         publisher.publish(msg)
-        self.published[publisher.topic_name] += 1
+        self.published[publisher.topic_name] = self.published.get(publisher.topic_name, 0) + 1
 
     def drain(self, timeout_s: float = 0.5) -> bool:
         """Wait until reliable subscribers acknowledged everything published (on exit).
@@ -315,6 +442,23 @@ class SimNode(Node):
         self._sim_clock(msg.header.stamp)
         msg.header.frame_id = 'track'
 
+    def _fill_wheels(self, msg, batch) -> None:
+        """Every wheel's per-step arrays, step-major (one wheel: the leading wheel's arrays)."""
+        offsets = getattr(self.model, 'wheel_offsets', [0.0])
+        msg.wheel_count = len(offsets)
+        msg.wheel_offsets = _doubles(np.asarray(offsets, dtype=float))
+        msg.wheel_static_loads = _doubles(np.asarray(getattr(self.model, 'static_loads',
+                                                             [self.model.static_load]), dtype=float))
+        for field, single in WHEEL_FIELDS:
+            values = getattr(batch, field, None)
+            values = getattr(batch, single)[:, None] if values is None else values
+            if field == 'wheel_in_contact':
+                values = np.asarray(values, dtype=bool)
+                msg.wheel_in_contact = values.ravel().tolist()
+                self.wheel_off_rail = values[-1].size > 0 and not values[-1].all()
+            else:
+                setattr(msg, field, _doubles(np.asarray(values).ravel()))
+
     def _publish_contact(self, batch) -> None:
         msg = ContactState()
         self._stamp(msg)
@@ -330,7 +474,14 @@ class SimNode(Node):
         msg.in_contact = batch.in_contact.tolist()
         msg.max_contact_force = float(np.max(batch.contact_force))
         msg.episode_count = int(self.model.episode_count)
+        self._fill_wheels(msg, batch)
         self._send(self.pub_contact, msg)
+        # The last step of the batch, at the same stamp; every wheel (the leading one alone
+        # for a model without per-wheel records).
+        per_wheel = getattr(batch, 'wheel_contact_force', None)
+        last = per_wheel[-1] if per_wheel is not None else batch.contact_force[-1:]
+        for pub, wrench in zip(self.pub_wrenches, standard_topics.wrenches(msg.header.stamp, last)):
+            self._send(pub, wrench)
 
     def _publish_state(self) -> None:
         model = self.model
@@ -363,7 +514,8 @@ class SimNode(Node):
             for quantity in ('displacement', 'velocity', 'acceleration'):
                 setattr(vehicle, f'{part}_{quantity}', float(state[quantity][index]))
         self._send(self.pub_vehicle, vehicle)
-        self._send(self.pub_jumping, Bool(data=not model.in_contact))
+        # true while any wheel is off the rail (at the last step taken)
+        self._send(self.pub_jumping, Bool(data=self.wheel_off_rail or not model.in_contact))
 
     def _publish_status(self) -> None:
         model = self.model
@@ -383,6 +535,25 @@ class SimNode(Node):
         status.last_error = self.last_error
         self._send(self.pub_status, status)
 
+    def _publish_markers(self) -> None:
+        stamp = RailDeflection().header.stamp
+        self._sim_clock(stamp)
+        self._send(self.pub_markers, standard_topics.markers(stamp, standard_topics.scene_of(self.model)))
+
+    def _publish_diagnostics(self) -> None:
+        model, stamp = self.model, RailDeflection().header.stamp
+        self._sim_clock(stamp)
+        state = {SimulationState.STATE_STOPPED: 'stopped', SimulationState.STATE_PAUSED: 'paused',
+                 SimulationState.STATE_PLAYING: 'playing'}[self.state]
+        health = standard_topics.Health(
+            name=f'{self.get_fully_qualified_name().lstrip("/")}: simulation',
+            state='finished' if model.finished else state,
+            achieved_rtf=float(self.pacer.achieved_rtf()), requested_rtf=float(self.pacer.rtf),
+            behind=self.pacer.behind and not (self.paused or model.finished),
+            paused=self.paused, finished=bool(model.finished), last_error=self.last_error,
+            sim_time=float(model.time), distance=float(model.position), step_count=int(model.steps))
+        self._send(self.pub_diagnostics, standard_topics.diagnostics(stamp, health))
+
     def _publish_run_info(self, reason: str) -> None:
         info = RunInfo()
         self._stamp(info)
@@ -397,6 +568,12 @@ class SimNode(Node):
         info.parameter_names = list(self.config)
         info.parameter_values = [yaml_text(v) for v in self.config.values()]
         self._send(self.pub_run_info, info)
+
+
+def _check_finite_run(config: dict[str, Any]) -> None:
+    """The study's checks of a whole run, for a finite one (an endless run has no end to check)."""
+    if config['solver.distance'] > 0.0:
+        check_run(config)
 
 
 def _other_publishers(node: Node, topic: str) -> list[str]:

@@ -1,12 +1,19 @@
 """The one record of a finished run, whether simulated here or read back from a bag."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from rail_mem_sim.cases.grids import case_label
+from rail_mem_sim.model.jumps import summarize
+from rail_mem_sim.model.params import analysis_layout
+
+#: Per-wheel entries of the summary's ``wheels`` list.
+WHEEL_KEYS = ('offset_m', 'static_load_N', 'max_contact_force_N', 'min_contact_force_N', 'daf',
+              'jump_count', 'jump_class', 'jump_positions_m')
 
 
 @dataclass
@@ -35,3 +42,35 @@ class RunRecord:
     def case(self) -> dict[str, float]:
         """The run's grid coordinates: ``amplitude_m``, ``speed_m_s``, ``stiffness_ratio``."""
         return case_label(self.config)
+
+
+def summarize_wheels(config: Mapping[str, Any], arrays: Mapping[str, np.ndarray],
+                     offsets: Sequence[float], loads: Sequence[float]) -> dict[str, Any]:
+    """The run's summary with ``wheels``: one entry per wheel, leading first.
+
+    Wheel i is at track position ``s + r_i``: its analysis window is the same stretch of
+    track, ending where the wheel ends. The top level is the leading wheel's summary, except,
+    with several wheels, ``daf``, ``jump_class`` (the worst wheel's), ``jump_count`` (the
+    sum) and the force extremes (over all wheels).
+    """
+    layout = analysis_layout(config)
+    forces = arrays.get('wheel_contact_force', np.asarray(arrays['contact_force'])[:, None])
+    contact = arrays.get('wheel_in_contact', np.asarray(arrays['in_contact'])[:, None])
+    per_wheel = [summarize(arrays['position'] + r, forces[:, i], contact[:, i], w,
+                           dict(layout, window_end=layout['window_end'] + r), arrays['time'])
+                 for i, (r, w) in enumerate(zip(offsets, loads))]
+    summary = dict(per_wheel[0])
+    if len(per_wheel) > 1:
+        worst = max(per_wheel, key=lambda s: _class_rank(s['jump_class']))
+        summary.update(daf=max(s['daf'] for s in per_wheel), jump_class=worst['jump_class'],
+                       jump_count=sum(s['jump_count'] for s in per_wheel),
+                       max_contact_force_N=max(s['max_contact_force_N'] for s in per_wheel),
+                       min_contact_force_N=min(s['min_contact_force_N'] for s in per_wheel))
+    summary['wheels'] = [{'offset_m': float(r), **{k: s[k] for k in WHEEL_KEYS[1:]}}
+                         for r, s in zip(offsets, per_wheel)]
+    return summary
+
+
+def _class_rank(jump_class: str) -> float:
+    """Order of severity: ``0`` < episode counts < ``S`` (sustained)."""
+    return math.inf if jump_class == 'S' else float(jump_class)

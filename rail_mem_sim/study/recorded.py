@@ -2,9 +2,10 @@
 
 A bag is split into runs: ``run_id`` changes at every reset and ``sim/run_info`` carries each
 run's full configuration (a new revision at every run-time parameter change). The
-``contact/state`` arrays of a run are joined in step order (``first_step`` must continue
-without a gap) and handed to the same :func:`rail_mem_sim.model.jumps.summarize` that the
-study calls, so a lossless bag gives the study's result exactly. A run counts when it was
+``contact/state`` arrays of a run (every wheel's, where the message carries them; a bag from
+before per-wheel fields is one wheel) are joined in step order (``first_step`` must continue
+without a gap) and handed to the same :func:`rail_mem_sim.study.record.summarize_wheels`
+that the study calls, so a lossless bag gives the study's result exactly. A run counts when it was
 recorded from its first step to ``solver.distance``; other runs are reported as partial.
 
 Data flows one way: this module reads bags and never imports the nodes.
@@ -21,10 +22,9 @@ import yaml
 
 from rail_mem_sim import bag, contract
 from rail_mem_sim.cases.grids import case_label
-from rail_mem_sim.model.jumps import summarize
-from rail_mem_sim.model.params import analysis_layout, validate
+from rail_mem_sim.model.params import validate
 from rail_mem_sim.progress import ProgressBar
-from rail_mem_sim.study.record import RunRecord
+from rail_mem_sim.study.record import RunRecord, summarize_wheels
 
 #: Topics the analysis reads (names without the leading slash).
 RUN_INFO, CONTACT = contract.RUN_INFO.name, contract.CONTACT_STATE.name
@@ -44,6 +44,8 @@ class Run:
     first_step: int | None = None
     next_step: int | None = None
     static_load: float = math.nan
+    wheel_offsets: list[float] = field(default_factory=lambda: [0.0])
+    static_loads: list[float] = field(default_factory=list)
     last_stamp: float = -math.inf                                    # of the last contact/state
     complete: bool = False
     problem: str = ''
@@ -122,7 +124,14 @@ def _add_contact(runs: dict[int, Run], source: str, msg) -> None:
     run.next_step = first + n
     run.last_stamp = _seconds(msg.header.stamp)
     run.static_load = float(msg.static_load)
-    run.chunks.append({name: np.asarray(getattr(msg, f)) for f, name in CONTACT_FIELDS.items()})
+    chunk = {name: np.asarray(getattr(msg, f)) for f, name in CONTACT_FIELDS.items()}
+    wheels = int(getattr(msg, 'wheel_count', 0))     # 0: recorded before per-wheel fields
+    if wheels:
+        run.wheel_offsets = [float(r) for r in msg.wheel_offsets]
+        run.static_loads = [float(w) for w in msg.wheel_static_loads]
+        chunk['wheel_contact_force'] = np.asarray(msg.wheel_contact_force).reshape(n, wheels)
+        chunk['wheel_in_contact'] = np.asarray(msg.wheel_in_contact, dtype=bool).reshape(n, wheels)
+    run.chunks.append(chunk)
 
 
 def read_runs(path: str | Path, progress: bool = False) -> tuple[list[Run], list[str]]:
@@ -160,7 +169,7 @@ def read_runs(path: str | Path, progress: bool = False) -> tuple[list[Run], list
 def finish_run(run: Run) -> Run:
     """Join the run's arrays, decide whether it is complete and summarise it."""
     if run.chunks:
-        run.arrays = {f: np.concatenate([c[f] for c in run.chunks]) for f in CONTACT_FIELDS.values()}
+        run.arrays = {f: np.concatenate([c[f] for c in run.chunks]) for f in run.chunks[0]}
         run.arrays['in_contact'] = run.arrays['in_contact'].astype(bool)
     run.chunks = []
     if run.problem:
@@ -175,9 +184,8 @@ def finish_run(run: Run) -> Run:
         run.problem = (f'recording ends at s = {run.arrays["position"][-1]:.3f} m, before '
                        f'solver.distance = {run.config["solver.distance"]:g} m')
     if run.arrays and run.revisions:
-        run.summary = summarize(run.arrays['position'], run.arrays['contact_force'],
-                                run.arrays['in_contact'], run.static_load,
-                                analysis_layout(run.config))
+        run.summary = summarize_wheels(run.config, run.arrays, run.wheel_offsets,
+                                       run.static_loads or [run.static_load])
     run.complete = not run.problem
     return run
 

@@ -9,12 +9,10 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from rail_mem_sim.model.jumps import summarize
-from rail_mem_sim.model.params import analysis_layout
 from rail_mem_sim.model.solver import TrackVehicleModel
 from rail_mem_sim.progress import ProgressBar
 from rail_mem_sim.study.engine import Engine, scheduler_address
-from rail_mem_sim.study.record import RunRecord
+from rail_mem_sim.study.record import RunRecord, summarize_wheels
 
 #: Steps per call of ``advance``: long enough to keep Python overhead small, short enough
 #: for a smooth progress bar.
@@ -32,9 +30,6 @@ TIMESERIES_COLUMNS = (
 #: model has them).
 _SUMMARY_FIELDS = {'time', 'position', 'contact_force', 'in_contact'}
 _WHEEL_FIELDS = {'wheel_contact_force', 'wheel_in_contact'}
-#: Per-wheel entries of the summary's ``wheels`` list.
-WHEEL_KEYS = ('offset_m', 'static_load_N', 'max_contact_force_N', 'min_contact_force_N', 'daf',
-              'jump_count', 'jump_class', 'jump_positions_m')
 
 
 def simulate(config: Mapping[str, Any], fields: Sequence[str] = (),
@@ -87,38 +82,6 @@ def wheel_offsets(model: TrackVehicleModel) -> list[float]:
 def static_loads(model: TrackVehicleModel) -> list[float]:
     """Static load of each wheel (N), leading first."""
     return [float(w) for w in getattr(model, 'static_loads', [model.static_load])]
-
-
-def summarize_wheels(config: Mapping[str, Any], arrays: Mapping[str, np.ndarray],
-                     offsets: Sequence[float], loads: Sequence[float]) -> dict[str, Any]:
-    """The run's summary with ``wheels``: one entry per wheel, leading first.
-
-    Wheel i is at track position ``s + r_i``: its analysis window is the same stretch of
-    track, ending where the wheel ends. The top level is the leading wheel's summary, except,
-    with several wheels, ``daf``, ``jump_class`` (the worst wheel's), ``jump_count`` (the
-    sum) and the force extremes (over all wheels).
-    """
-    layout = analysis_layout(config)
-    forces = arrays.get('wheel_contact_force', np.asarray(arrays['contact_force'])[:, None])
-    contact = arrays.get('wheel_in_contact', np.asarray(arrays['in_contact'])[:, None])
-    per_wheel = [summarize(arrays['position'] + r, forces[:, i], contact[:, i], w,
-                           dict(layout, window_end=layout['window_end'] + r), arrays['time'])
-                 for i, (r, w) in enumerate(zip(offsets, loads))]
-    summary = dict(per_wheel[0])
-    if len(per_wheel) > 1:
-        worst = max(per_wheel, key=lambda s: _class_rank(s['jump_class']))
-        summary.update(daf=max(s['daf'] for s in per_wheel), jump_class=worst['jump_class'],
-                       jump_count=sum(s['jump_count'] for s in per_wheel),
-                       max_contact_force_N=max(s['max_contact_force_N'] for s in per_wheel),
-                       min_contact_force_N=min(s['min_contact_force_N'] for s in per_wheel))
-    summary['wheels'] = [{'offset_m': float(r), **{k: s[k] for k in WHEEL_KEYS[1:]}}
-                         for r, s in zip(offsets, per_wheel)]
-    return summary
-
-
-def _class_rank(jump_class: str) -> float:
-    """Order of severity: ``0`` < episode counts < ``S`` (sustained)."""
-    return math.inf if jump_class == 'S' else float(jump_class)
 
 
 def plain(value: Any) -> Any:
