@@ -11,6 +11,8 @@
     publish_when_finished: true   # keep publishing the final state after the run ends
     start_paused: false
     config_file: ""               # e.g. an absolute path to config/typical_car.yaml
+    solver:
+      distance: 0.0               # m; 0 = endless track (set a distance for a finite run)
     # vehicle:
     #   speed: 70.0
     # transition:

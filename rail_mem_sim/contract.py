@@ -42,14 +42,35 @@ CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock')
 #: rclpy's own parameter change events, recorded beside the simulator's topics.
 PARAMETER_EVENTS = Topic('/parameter_events', 'rcl_interfaces/msg/ParameterEvent', depth=1000)
 
-#: What sim_node publishes.
+#: Standard-type topics beside the custom ones. The wrench of a one-wheel vehicle; with several
+#: wheels each has its own (:func:`wrench_topic`).
+CONTACT_WRENCH = Topic('contact/wrench', 'geometry_msgs/msg/WrenchStamped')
+MARKERS = Topic('sim/markers', 'visualization_msgs/msg/MarkerArray', depth=10)
+DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', depth=10)
+#: Publishing periods of the markers (about 10 Hz) and the diagnostics (1 Hz, as diagnostic_updater).
+MARKERS_PERIOD_S, DIAGNOSTICS_PERIOD_S = 0.1, 1.0
+
+#: What sim_node publishes of its own types (and /clock).
 SIM_TOPICS = (RAIL_DEFLECTION, VEHICLE_STATE, CONTACT_STATE, CONTACT_JUMPING, SIM_STATUS,
               RUN_INFO, CLOCK)
+#: What it publishes of standard types for generic tools (not recorded by default: they
+#: repeat the custom topics; the wrench topics as :func:`wrench_topic` names them).
+STANDARD_TOPICS = (CONTACT_WRENCH, MARKERS, DIAGNOSTICS)
 #: What recorder_node records by default.
 RECORDED_TOPICS = SIM_TOPICS + (PARAMETER_EVENTS,)
 
-#: Services of sim_node (std_srvs types).
+#: Services of sim_node (std_srvs types): shortcuts beside the standard's.
 RESET_SERVICE, PAUSE_SERVICE = 'sim/reset', 'sim/pause'
+#: Where the simulation_interfaces services and the SimulateSteps action are (``sim/step_simulation``...).
+SIM_CONTROL_NAMESPACE = 'sim'
+
+
+def wrench_topic(wheel: int, wheel_count: int) -> Topic:
+    """The wrench topic of ``wheel`` (0 leading): ``contact/wrench`` for a one-wheel vehicle,
+    ``contact/wheel<i>/wrench`` for each wheel of several."""
+    if wheel_count == 1:
+        return CONTACT_WRENCH
+    return Topic(f'contact/wheel{wheel}/wrench', CONTACT_WRENCH.msgtype)
 
 
 def find(name: str) -> Topic | None:

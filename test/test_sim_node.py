@@ -135,7 +135,7 @@ def test_pause_and_reset(probe, running_sim):
 def _run_to_end(probe, amplitude: float) -> tuple[list[bool], list]:
     """Jump flags and contact states of one whole run (sim_node waits paused until matched)."""
     process = start_node('sim_node', params={'real_time_factor': 0.0, 'start_paused': True,
-                                             'irregularity.amplitude': amplitude})
+                                             'solver.distance': 90.0, 'irregularity.amplitude': amplitude})
     try:
         probe.wait_ready()
         probe.wait_matched(('contact/state', 'contact/jumping'))

@@ -2,6 +2,8 @@
 # then a stiffer track beyond the transition and a rougher rail, without a restart.
 name: speed_and_stiffness_steps
 description: example of timed parameter steps within one run
+# The run's length: sim_node's own default is an endless track (solver.distance 0).
+initial: {solver.distance: 90.0}
 reset_first: true
 until_finished: true
 steps:

@@ -1,0 +1,203 @@
+"""sim_node's side of the ROS 2 ``simulation_interfaces`` standard (simulation control).
+
+Services under ``sim/`` of the node's namespace: ``get_simulator_features``,
+``get_simulation_state``, ``set_simulation_state``, ``reset_simulation``, ``step_simulation``,
+and the action ``simulate_steps``. One simulation step is one solver step (``solver.dt``).
+
+States: PLAYING (the timer steps at the requested real-time factor), PAUSED (time holds; steps
+only on request) and STOPPED (paused at the steady start: a reset run that has not played).
+Every request answers at once or, for stepping, once its steps are done; what this simulator
+cannot do answers RESULT_FEATURE_UNSUPPORTED, what it cannot do now RESULT_INCORRECT_STATE.
+The action steps from the node's timer, a slice per tick, so the node keeps publishing and
+answering while it runs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.node import Node
+from rclpy.task import Future
+from simulation_interfaces.action import SimulateSteps
+from simulation_interfaces.msg import Result, SimulationState, SimulatorFeatures
+from simulation_interfaces.srv import (GetSimulationState, GetSimulatorFeatures, ResetSimulation,
+                                       SetSimulationState, StepSimulation)
+
+from rail_mem_sim import contract
+
+#: Most steps one StepSimulation call takes (its reply waits for all of them, and the node
+#: answers nothing else meanwhile): about 5 s of computing here. More: the SimulateSteps action.
+MAX_SERVICE_STEPS = 100_000
+#: Steps the action takes per timer tick at most (it also keeps within half a tick's time).
+ACTION_SLICE_STEPS = 20_000
+
+SUPPORTED_FEATURES = (
+    SimulatorFeatures.SIMULATION_RESET, SimulatorFeatures.SIMULATION_STATE_GETTING,
+    SimulatorFeatures.SIMULATION_STATE_SETTING, SimulatorFeatures.SIMULATION_STATE_PAUSE,
+    SimulatorFeatures.STEP_SIMULATION_SINGLE, SimulatorFeatures.STEP_SIMULATION_MULTIPLE,
+    SimulatorFeatures.STEP_SIMULATION_ACTION)
+STATE_NAMES = {SimulationState.STATE_STOPPED: 'STOPPED', SimulationState.STATE_PLAYING: 'PLAYING',
+               SimulationState.STATE_PAUSED: 'PAUSED', SimulationState.STATE_QUITTING: 'QUITTING'}
+
+
+class Simulator(Protocol):
+    """What the standard's calls need of the simulator node."""
+
+    state: int
+    last_error: str
+
+    def set_state(self, state: int) -> str: ...          # '' or why it failed
+    def reset_run(self) -> str: ...                       # '' or why it failed
+    def step_paused(self, steps: int) -> tuple[int, str]: ...   # steps done, '' or why it stopped
+    def step_cost(self) -> float: ...                     # measured seconds per step
+
+
+def result(code: int = Result.RESULT_OK, message: str = '') -> Result:
+    return Result(result=code, error_message=message)
+
+
+@dataclass
+class StepJob:
+    """A SimulateSteps goal being stepped by the timer."""
+
+    goal: object
+    total: int
+    done: int = 0
+    stop_reason: str = ''
+    finished: Future = field(default_factory=Future)
+
+
+class SimulationControl:
+    """The simulation_interfaces services and action of ``node`` (which implements Simulator)."""
+
+    def __init__(self, node: Node, sim: Simulator, dt: float) -> None:
+        self.node, self.sim, self.dt = node, sim, dt
+        self.job: StepJob | None = None
+        ns = contract.SIM_CONTROL_NAMESPACE
+        node.create_service(GetSimulatorFeatures, f'{ns}/get_simulator_features', self._on_features)
+        node.create_service(GetSimulationState, f'{ns}/get_simulation_state', self._on_get_state)
+        node.create_service(SetSimulationState, f'{ns}/set_simulation_state', self._on_set_state)
+        node.create_service(ResetSimulation, f'{ns}/reset_simulation', self._on_reset)
+        node.create_service(StepSimulation, f'{ns}/step_simulation', self._on_step)
+        self.action = ActionServer(node, SimulateSteps, f'{ns}/simulate_steps', self._execute,
+                                   goal_callback=lambda goal: GoalResponse.ACCEPT,
+                                   cancel_callback=lambda goal: CancelResponse.ACCEPT)
+
+    @property
+    def stepping(self) -> bool:
+        """True while a SimulateSteps goal is being stepped."""
+        return self.job is not None
+
+    # --- the services ----------------------------------------------------------------------
+    def _on_features(self, request, response):
+        response.features.features = list(SUPPORTED_FEATURES)
+        response.features.custom_info = (
+            f'rail_mem_sim moving-element train-track simulator: one step is one solver step of '
+            f'{self.dt:g} s; ResetSimulation supports SCOPE_DEFAULT and SCOPE_ALL; sim/reset and '
+            'sim/pause (std_srvs) stay as shortcuts. See docs/LIVE.md')
+        return response
+
+    def _on_get_state(self, request, response):
+        response.state.state = self.sim.state
+        response.result = result()
+        return response
+
+    def _on_set_state(self, request, response):
+        target, current = request.state.state, self.sim.state
+        if target == SimulationState.STATE_QUITTING:
+            response.result = result(Result.RESULT_FEATURE_UNSUPPORTED,
+                                     'quitting is not supported: stop the node with SIGINT or SIGTERM')
+        elif target not in STATE_NAMES:
+            response.result = result(Result.RESULT_FEATURE_UNSUPPORTED, f'unknown state {target}')
+        elif target == current:
+            response.result = result(SetSimulationState.Response.ALREADY_IN_TARGET_STATE,
+                                     f'already {STATE_NAMES[target]}')
+        elif self.stepping:
+            response.result = result(Result.RESULT_INCORRECT_STATE, self._busy())
+        else:
+            problem = self.sim.set_state(target)
+            response.result = (result(SetSimulationState.Response.STATE_TRANSITION_ERROR, problem)
+                               if problem else result())
+        return response
+
+    def _on_reset(self, request, response):
+        if request.scope not in (ResetSimulation.Request.SCOPE_DEFAULT, ResetSimulation.Request.SCOPE_ALL):
+            response.result = result(Result.RESULT_FEATURE_UNSUPPORTED,
+                                     f'reset scope {request.scope} is not supported: the model resets '
+                                     'as a whole (SCOPE_DEFAULT or SCOPE_ALL)')
+        elif self.stepping:
+            response.result = result(Result.RESULT_INCORRECT_STATE, self._busy())
+        else:
+            problem = self.sim.reset_run()
+            response.result = result(Result.RESULT_OPERATION_FAILED, problem) if problem else result()
+        return response
+
+    def _on_step(self, request, response):
+        problem = self._step_problem(request.steps)
+        if problem is None and request.steps > MAX_SERVICE_STEPS:
+            problem = result(Result.RESULT_OPERATION_FAILED,
+                             f'{request.steps} steps are more than the {MAX_SERVICE_STEPS} one '
+                             'StepSimulation call takes: use the SimulateSteps action')
+        if problem is not None:
+            response.result = problem
+            return response
+        done, stopped = self.sim.step_paused(int(request.steps))
+        response.result = (result(Result.RESULT_OPERATION_FAILED, f'{done} of {request.steps} steps: {stopped}')
+                           if stopped else result())
+        return response
+
+    def _step_problem(self, steps: int) -> Result | None:
+        """The error result for a step request that cannot start now (None if it can)."""
+        if steps == 0:
+            return result(Result.RESULT_OPERATION_FAILED, 'steps must be at least 1')
+        if self.stepping:
+            return result(Result.RESULT_INCORRECT_STATE, self._busy())
+        if self.sim.state != SimulationState.STATE_PAUSED:
+            return result(Result.RESULT_INCORRECT_STATE,
+                          f'stepping needs the PAUSED state; the simulation is '
+                          f'{STATE_NAMES[self.sim.state]}: pause it first (set_simulation_state)')
+        if self.sim.last_error:
+            return result(Result.RESULT_OPERATION_FAILED,
+                          f'{self.sim.last_error}: reset the simulation first')
+        return None
+
+    def _busy(self) -> str:
+        job = self.job
+        return (f'a SimulateSteps goal is stepping ({job.done} of {job.total} steps done): wait for '
+                'it or cancel it first')
+
+    # --- the action ------------------------------------------------------------------------
+    async def _execute(self, goal):
+        steps = int(goal.request.steps)
+        problem = self._step_problem(steps)
+        if problem is not None:
+            goal.abort()
+            return SimulateSteps.Result(result=problem)
+        job = self.job = StepJob(goal, steps)
+        await job.finished
+        self.job = None
+        if goal.is_cancel_requested:
+            goal.canceled()
+            return SimulateSteps.Result(result=result(
+                Result.RESULT_OPERATION_FAILED, f'cancelled after {job.done} of {steps} steps'))
+        if job.stop_reason:
+            goal.abort()
+            return SimulateSteps.Result(result=result(
+                Result.RESULT_OPERATION_FAILED, f'{job.done} of {steps} steps: {job.stop_reason}'))
+        goal.succeed()
+        return SimulateSteps.Result(result=result())
+
+    def run_job(self, period_s: float) -> None:
+        """Take the next slice of the goal's steps (called by the node's timer)."""
+        job = self.job
+        if job is None or job.finished.done():
+            return
+        if not job.goal.is_cancel_requested:
+            budget = max(1, int(0.5 * period_s / max(self.sim.step_cost(), 1e-7)))
+            taken, job.stop_reason = self.sim.step_paused(min(job.total - job.done, budget, ACTION_SLICE_STEPS))
+            job.done += taken
+            job.goal.publish_feedback(SimulateSteps.Feedback(completed_steps=job.done,
+                                                             remaining_steps=job.total - job.done))
+        if job.goal.is_cancel_requested or job.stop_reason or job.done >= job.total:
+            job.finished.set_result(True)

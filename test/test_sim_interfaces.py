@@ -1,0 +1,218 @@
+"""The simulation_interfaces standard served by sim_node, called from this (separate) process.
+
+One sim_node for the module; each test first puts it into the state it needs. Every call has
+a bounded wait: an answer that does not come is a failure, never a hang.
+"""
+from __future__ import annotations
+
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
+
+from rclpy.action import ActionClient  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros_harness import start_node, stop  # noqa: E402
+from simulation_interfaces.action import SimulateSteps  # noqa: E402
+from simulation_interfaces.msg import Result, SimulationState, SimulatorFeatures  # noqa: E402
+from simulation_interfaces.srv import (GetSimulationState, GetSimulatorFeatures,  # noqa: E402
+                                       ResetSimulation, SetSimulationState, StepSimulation)
+from std_srvs.srv import SetBool  # noqa: E402
+
+from rail_mem_sim_msgs.msg import ContactState, SimStatus  # noqa: E402
+
+DT = 0.0005            # solver.dt of the default configuration
+CALL_TIMEOUT_S = 10.0  # an answer, even on a busy machine; a hang fails here
+PAUSED, PLAYING, STOPPED = (SimulationState.STATE_PAUSED, SimulationState.STATE_PLAYING,
+                            SimulationState.STATE_STOPPED)
+
+
+class Client(Node):
+    """A plain rclpy client of the standard's services and action."""
+
+    def __init__(self, name: str, executor) -> None:
+        super().__init__(name)
+        self.executor_ = executor
+        executor.add_node(self)
+        self.clients_ = {srv: self.create_client(cls, f'sim/{srv}') for srv, cls in (
+            ('get_simulator_features', GetSimulatorFeatures), ('get_simulation_state', GetSimulationState),
+            ('set_simulation_state', SetSimulationState), ('reset_simulation', ResetSimulation),
+            ('step_simulation', StepSimulation))}
+        self.pause_client = self.create_client(SetBool, 'sim/pause')
+        self.action = ActionClient(self, SimulateSteps, 'sim/simulate_steps')
+
+    def ready(self) -> bool:
+        return all(c.service_is_ready() for c in self.clients_.values()) and self.action.server_is_ready()
+
+    def wait(self, future, what: str):
+        end = time.monotonic() + CALL_TIMEOUT_S
+        while not future.done():
+            assert time.monotonic() < end, f'no answer to {what} within {CALL_TIMEOUT_S} s'
+            self.executor_.spin_once(timeout_sec=0.02)
+        return future.result()
+
+    def call(self, srv: str, request):
+        return self.wait(self.clients_[srv].call_async(request), srv)
+
+    def set_state(self, state: int):
+        request = SetSimulationState.Request()
+        request.state.state = state
+        return self.call('set_simulation_state', request).result
+
+    def get_state(self) -> int:
+        return self.call('get_simulation_state', GetSimulationState.Request()).state.state
+
+    def step(self, steps: int):
+        return self.call('step_simulation', StepSimulation.Request(steps=steps)).result
+
+
+@pytest.fixture(scope='module')
+def sim():
+    process = start_node('sim_node', params={'irregularity.amplitude': 5e-5})
+    rclpy.init()
+    executor = SingleThreadedExecutor()
+    a, b = Client('client_a', executor), Client('client_b', executor)
+    status: list = []
+    contacts: list = []
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    a.create_subscription(SimStatus, 'sim/status', status.append, qos)
+    a.create_subscription(ContactState, 'contact/state', contacts.append, qos)
+    try:
+        end = time.monotonic() + 30.0
+        while not (a.ready() and b.ready() and status):
+            assert time.monotonic() < end and process.poll() is None, 'sim_node did not come up'
+            executor.spin_once(timeout_sec=0.05)
+        yield a, b, status, contacts, executor
+    finally:
+        a.destroy_node(), b.destroy_node()
+        rclpy.shutdown()
+        assert stop(process) == 0, process.stdout.read()
+
+
+def spin(executor, seconds: float) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.02)
+
+
+def paused(sim):
+    """The client, the status list and the executor, with the simulation paused and settled."""
+    a, _, status, _, executor = sim
+    assert a.set_state(PAUSED).result in (Result.RESULT_OK, SetSimulationState.Response.ALREADY_IN_TARGET_STATE)
+    spin(executor, 0.3)
+    return a, status, executor
+
+
+def test_features_list_what_is_supported(sim):
+    features = sim[0].call('get_simulator_features', GetSimulatorFeatures.Request()).features
+    assert set(features.features) == {
+        SimulatorFeatures.SIMULATION_RESET, SimulatorFeatures.SIMULATION_STATE_GETTING,
+        SimulatorFeatures.SIMULATION_STATE_SETTING, SimulatorFeatures.SIMULATION_STATE_PAUSE,
+        SimulatorFeatures.STEP_SIMULATION_SINGLE, SimulatorFeatures.STEP_SIMULATION_MULTIPLE,
+        SimulatorFeatures.STEP_SIMULATION_ACTION}
+    assert f'{DT:g} s' in features.custom_info
+
+
+def test_paused_step_advances_exactly_that_many_steps_and_publishes_them(sim):
+    a, status, executor = paused(sim)
+    contacts = sim[3]
+    assert a.get_state() == PAUSED
+    before = status[-1]
+    assert a.step(20).result == Result.RESULT_OK
+    spin(executor, 0.5)                      # later statuses too: it stays paused after the 20
+    after = status[-1]
+    assert after.step_count == before.step_count + 20
+    assert after.sim_time - before.sim_time == pytest.approx(20 * DT, abs=1e-12)
+    stepped = [m for m in contacts if m.run_id == after.run_id and m.first_step >= before.step_count]
+    assert sum(len(m.time) for m in stepped) == 20 and stepped[0].first_step == before.step_count
+
+
+def test_simulate_steps_action_reports_progress_and_ends_paused(sim):
+    a, status, executor = paused(sim)
+    before = status[-1].step_count
+    feedback = []
+    goal = a.wait(a.action.send_goal_async(SimulateSteps.Goal(steps=3000), feedback_callback=feedback.append),
+                  'simulate_steps goal')
+    assert goal.accepted
+    result = a.wait(goal.get_result_async(), 'simulate_steps result').result.result
+    assert result.result == Result.RESULT_OK, result.error_message
+    spin(executor, 0.3)
+    assert status[-1].step_count == before + 3000 and a.get_state() == PAUSED
+    done = [f.feedback.completed_steps for f in feedback]
+    assert done == sorted(done) and done[-1] == 3000
+    assert all(f.feedback.completed_steps + f.feedback.remaining_steps == 3000 for f in feedback)
+
+
+def test_reset_returns_to_the_steady_state(sim):
+    a, status, executor = paused(sim)
+    assert a.step(200).result == Result.RESULT_OK
+    run = status[-1].run_id
+    reply = a.call('reset_simulation', ResetSimulation.Request(scope=ResetSimulation.Request.SCOPE_ALL))
+    assert reply.result.result == Result.RESULT_OK, reply.result.error_message
+    spin(executor, 0.3)
+    now = status[-1]
+    assert now.run_id == run + 1 and now.step_count == 0 and now.sim_time == 0.0 and now.distance == 0.0
+    assert a.get_state() == PAUSED          # a reset keeps play or pause
+
+
+def test_unsupported_requests_answer_with_the_standard_results(sim):
+    a, status, executor = paused(sim)
+    for scope in (ResetSimulation.Request.SCOPE_TIME, ResetSimulation.Request.SCOPE_STATE,
+                  ResetSimulation.Request.SCOPE_SPAWNED):
+        reply = a.call('reset_simulation', ResetSimulation.Request(scope=scope))
+        assert reply.result.result == Result.RESULT_FEATURE_UNSUPPORTED, scope
+    assert a.set_state(SimulationState.STATE_QUITTING).result == Result.RESULT_FEATURE_UNSUPPORTED
+    assert a.set_state(PAUSED).result == SetSimulationState.Response.ALREADY_IN_TARGET_STATE
+    assert a.get_state() == PAUSED
+
+
+def test_step_while_playing_and_zero_steps_are_refused_and_the_run_goes_on(sim):
+    a, status, executor = sim[0], sim[2], sim[4]
+    assert a.set_state(PLAYING).result in (Result.RESULT_OK, SetSimulationState.Response.ALREADY_IN_TARGET_STATE)
+    spin(executor, 0.3)
+    reply = a.step(20)
+    assert reply.result == Result.RESULT_INCORRECT_STATE and 'PAUSED' in reply.error_message
+    before = status[-1].step_count
+    spin(executor, 0.5)
+    assert status[-1].step_count > before and not status[-1].paused
+    a, status, executor = paused(sim)
+    assert a.step(0).result == Result.RESULT_OPERATION_FAILED
+    assert a.get_state() == PAUSED
+
+
+def test_a_second_client_cannot_change_the_state_while_another_steps(sim):
+    a, status, executor = paused(sim)
+    b = sim[1]
+    before = status[-1].step_count
+    goal = a.wait(a.action.send_goal_async(SimulateSteps.Goal(steps=20000)), 'goal')
+    result_future = goal.get_result_async()
+    spin(executor, 0.2)
+    assert not result_future.done(), 'the goal ended before the second client could try'
+    assert b.set_state(PAUSED).result == SetSimulationState.Response.ALREADY_IN_TARGET_STATE
+    assert b.set_state(PLAYING).result == Result.RESULT_INCORRECT_STATE
+    assert b.step(5).result == Result.RESULT_INCORRECT_STATE
+    refused = b.wait(b.pause_client.call_async(SetBool.Request(data=False)), 'sim/pause')
+    assert not refused.success and 'SimulateSteps' in refused.message
+    result = a.wait(result_future, 'simulate_steps result').result.result
+    assert result.result == Result.RESULT_OK, result.error_message
+    spin(executor, 0.3)
+    assert status[-1].step_count == before + 20000
+    # And the simulation plays on.
+    assert b.set_state(PLAYING).result == Result.RESULT_OK
+    spin(executor, 0.5)
+    assert status[-1].step_count > before + 20000
+
+
+def test_stop_resets_and_holds_until_played(sim):
+    a, status, executor = sim[0], sim[2], sim[4]
+    run = status[-1].run_id
+    assert a.set_state(STOPPED).result == Result.RESULT_OK
+    spin(executor, 0.3)
+    assert a.get_state() == STOPPED and status[-1].run_id == run + 1 and status[-1].step_count == 0
+    assert a.step(5).result == Result.RESULT_INCORRECT_STATE
+    assert a.set_state(PLAYING).result == Result.RESULT_OK
+    spin(executor, 0.5)
+    assert a.get_state() == PLAYING and status[-1].step_count > 0
