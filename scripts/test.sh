@@ -7,5 +7,6 @@ bash "$ROOT/scripts/setup_env.sh"
 # shellcheck disable=SC1091
 . "$ROOT/env.sh"
 cd "$ROOT"
+python scripts/warm_kernel.py
 # pytest exits 5 when it collected nothing: that is a failure here too.
 exec python -m pytest -ra "$@"
