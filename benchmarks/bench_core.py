@@ -20,6 +20,7 @@ Usage: ``python3 benchmarks/bench_core.py [--quick]``. Exit code 0 when every ta
 from __future__ import annotations
 
 import argparse
+import importlib
 import io
 import os
 import subprocess
@@ -54,17 +55,18 @@ START_UP = ("from rail_mem_sim.model.params import load_config\n"
             ".advance(10)\n")
 
 
-def import_old_model(workdir: Path):
-    """``rail_mem_sim/model`` of ``OLD_COMMIT`` as the package ``old_model``."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", OLD_COMMIT, "rail_mem_sim/model"],
+def import_old_model(workdir: Path, commit: str = OLD_COMMIT, package: str = "old_model"):
+    """``rail_mem_sim/model`` of ``commit`` as the package ``package``: its
+    ``(TrackVehicleModel, load_config)``."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "rail_mem_sim/model"],
                              check=True, capture_output=True).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(workdir, filter="data")
-    (workdir / "rail_mem_sim" / "model").rename(workdir / "old_model")
+    (workdir / "rail_mem_sim" / "model").rename(workdir / package)
     sys.path.insert(0, str(workdir))
-    import old_model.params
-    import old_model.solver
-    return old_model.solver.TrackVehicleModel, old_model.params.load_config
+    params = importlib.import_module(f"{package}.params")
+    solver = importlib.import_module(f"{package}.solver")
+    return solver.TrackVehicleModel, params.load_config
 
 
 def _timed(advance) -> tuple[float, float]:
@@ -104,9 +106,15 @@ def kernel_us(wheels: int, steps: int, repeats=3) -> tuple[float, float]:
                        15.0, 90.0, 0.0)
         state = model._state.copy()
         state[kernel.T_POSITION] = 15.0
+        loads = np.full(wheels, model.static_load)
+        table = np.zeros((wheels, kernel.W_COLUMNS))
+        table[:, kernel.W_OFFSET] = rail.nodes[dofs // 2]
+        table[:, kernel.W_STATIC_LOAD] = loads
         out = np.empty((kernel.OUT_ROWS, steps))
+        wheel_out = np.empty((kernel.WHEEL_ROWS, steps, wheels))
         timing = _timed(lambda: kernel.advance(rail.state, model._vehicle, model._par, state,
-                                               out, steps)[0])
+                                               table, model._spec, model._terms, loads.copy(),
+                                               out, wheel_out, steps)[0])
         assert rail.state.rel.min() > 0 and rail.state.rel.max() < rail.elements
         return timing
     return _best(one() for _ in range(repeats))

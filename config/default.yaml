@@ -33,8 +33,8 @@ irregularity:
   wavelength: 1.0             # m; Ang et al. (2014)
   ramp_length: 3.0            # m; x_c, not given in the paper: project choice (docs/THEORY.md §5)
 mesh:
-  length: 60.0                # m; Ang et al. (2014)
-  elements: 600               # -; Ang et al. (2014) convergence choice
+  length: 0.0                 # m; 0 = automatic: 30 m beyond the outer wheels (60 m for one wheel: Ang et al. (2014))
+  elements: 0                 # -; 0 = automatic: 0.1 m elements (600 for one wheel: Ang et al. (2014) convergence choice)
 solver:
   dt: 0.0005                  # s; Ang et al. (2014) convergence choice
   distance: 90.0              # m; x0 + 45 m, Table 5 layout (docs/THEORY.md §7)

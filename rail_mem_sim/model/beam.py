@@ -18,6 +18,7 @@ from scipy.linalg import solve_banded
 from . import banded, kernel
 from .foundation import FoundationProfile, phase
 from .hermite import COEF, element_integrals
+from .layout import mesh_nodes
 from .newmark import NewmarkConstants
 
 
@@ -52,10 +53,10 @@ class MovingElementRail:
         self.elements = cfg["mesh.elements"]
         self.length = cfg["mesh.length"]
         self.element_length = self.length / self.elements
-        self.nodes = -0.5 * self.length + self.element_length * np.arange(self.elements + 1)
+        self.nodes, wheel_nodes = mesh_nodes(cfg)
         self.n_dof = n = 2 * (self.elements + 1)
-        self.contact_dof = self.elements          # displacement DOF of the middle node
-        dofs = np.array([self.contact_dof] if contact_dofs is None else contact_dofs, dtype=np.int64)
+        dofs = np.array(2 * wheel_nodes if contact_dofs is None else contact_dofs, dtype=np.int64)
+        self.contact_dof = int(dofs[0])           # displacement DOF of the leading wheel's node
         self.fixed_dofs = np.array([0, 1, n - 2, n - 1])
         self.flexural_rigidity = cfg["rail.flexural_rigidity"]
         self.mass_per_length = m = cfg["rail.mass_per_length"]
@@ -113,10 +114,11 @@ class MovingElementRail:
         """Views ``(P, Q)`` of the scaled Newmark history (see :mod:`.newmark`)."""
         return self.state.pq[: self.n_dof], self.state.pq[self.n_dof:]
 
-    def static_deflection(self, speed: float, load: float) -> np.ndarray:
-        """Moving-frame static deflection (m, down +) under ``load`` (N) at the contact DOF:
-        ``K u = load e_c`` with ``K`` at speed ``v`` (LAPACK, partial pivoting: ``K`` lacks
-        the mass term that makes the effective matrix safe without pivoting)."""
+    def static_deflection(self, speed: float, load) -> np.ndarray:
+        """Moving-frame static deflection (m, down +) under ``load`` (N, one per contact DOF,
+        or one number for the leading wheel alone): ``K u = sum_i load_i e_{c_i}`` with ``K`` at
+        speed ``v`` (LAPACK, partial pivoting: ``K`` lacks the mass term that makes the
+        effective matrix safe without pivoting)."""
         i, m, st = self.integrals, self.mass_per_length, self.state
         k, _, c_ndn = st.found
         blocks = (self.flexural_rigidity * i["ddNddN"] - m * speed * speed * i["dNdN"]
@@ -125,5 +127,8 @@ class MovingElementRail:
         banded.assemble_rows(band, np.ascontiguousarray(blocks), st.free, 0, self.n_dof - 1)
         band[banded.HALF, self.fixed_dofs] = 1.0
         load_vector = np.zeros(self.n_dof)
-        load_vector[self.contact_dof] = load
+        if np.ndim(load) == 0:
+            load_vector[self.contact_dof] = load
+        else:
+            load_vector[st.contact_dofs] = load
         return solve_banded((banded.HALF, banded.HALF), banded.to_lapack(band), load_vector)

@@ -4,7 +4,8 @@ A profile is a list of segments along the fixed coordinate x: segment 0 (``k1, c
 the first change point, segment ``j`` from change point ``x_j`` on, each with its stiffness
 ratio ``n_j = k_j / k1`` and damping by the same rule (``transition.damping_rule``): ``c_j =
 c1 sqrt(n_j)`` (``sqrt_stiffness``, i.e. ``2 zeta sqrt(k_j m)``) or ``c_j = c1``
-(``constant``). The paper's stiffness transition is the two-segment case.
+(``constant``). The paper's stiffness transition is the two-segment case; ``track.segments`` gives any
+number (:func:`profile_from_config`), e.g. a bridge approach soft - stiff - soft.
 
 In the moving frame change point ``j`` sits at ``r_j = x_j - s`` and sweeps backwards
 through the mesh; its mesh coordinate is ``rel_j = (r_j - r_rear) / l`` (element lengths from
@@ -54,6 +55,32 @@ class FoundationProfile:
     def segments(self) -> np.ndarray:
         """``(2, segments)``: stiffness and damping per segment, the kernel's layout."""
         return np.ascontiguousarray(np.vstack([self.stiffness, self.damping]))
+
+
+def segment_list(segments) -> list[tuple[float, float]]:
+    """``track.segments`` as ``[(start_m, stiffness_ratio), ...]``: accepts dicts with those
+    keys or ``(start, ratio)`` pairs."""
+    out = []
+    for seg in segments or ():
+        if isinstance(seg, dict):
+            out.append((float(seg["start_m"]), float(seg["stiffness_ratio"])))
+        else:
+            start, ratio = seg
+            out.append((float(start), float(ratio)))
+    return out
+
+
+def profile_from_config(cfg, stiffness_ratio: float | None = None) -> FoundationProfile:
+    """The track's stiffness profile: ``track.segments`` if given (``k1`` before the first
+    start, segment ``j`` from its ``start_m`` on with ``k1 n_j``, damping per
+    ``transition.damping_rule``), else the two-segment shorthand ``transition.position`` /
+    ``transition.stiffness_ratio`` (``stiffness_ratio`` overrides the latter: the run-time
+    change). A segment of ``n = 1`` is kept as a change point (the same numbers to round-off)."""
+    segments = segment_list(cfg.get("track.segments"))
+    if segments:
+        starts, ratios = zip(*segments)
+        return FoundationProfile.from_ratios(cfg, list(starts), list(ratios))
+    return FoundationProfile.from_config(cfg, stiffness_ratio)
 
 
 def phase(rel: float, elements: int) -> int:

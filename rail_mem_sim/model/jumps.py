@@ -87,6 +87,26 @@ class EpisodeTracker:
         return list(self.closed) + ([self.open] if self.open is not None else [])
 
 
+class WheelEpisodes:
+    """One :class:`EpisodeTracker` per wheel (leading first). Wheel ``i`` at ``r_i`` is at
+    track position ``x_i = s + r_i``: its episodes start and end at its own ``x_i``."""
+
+    def __init__(self, offsets, keep: int = 1000):
+        self.offsets = np.asarray(offsets, dtype=float)
+        self.trackers = [EpisodeTracker(keep) for _ in self.offsets]
+
+    @property
+    def counts(self) -> list[int]:
+        """Episodes of every wheel so far (each one's in progress included)."""
+        return [t.count for t in self.trackers]
+
+    def update(self, position, in_contact, time=None) -> None:
+        """Feed the next samples: ``position`` s (steps,), ``in_contact`` (steps, wheels)."""
+        contact = np.asarray(in_contact).reshape(len(position), len(self.offsets))
+        for i, tracker in enumerate(self.trackers):
+            tracker.update(np.asarray(position) + self.offsets[i], contact[:, i], time)
+
+
 def in_window(found: list[Episode], window_start: float) -> list[Episode]:
     """Episodes that overlap the window beginning at contact position ``window_start`` (m)."""
     return [e for e in found if not (e.end_position < window_start)]

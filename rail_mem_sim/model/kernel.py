@@ -21,12 +21,17 @@ assembled once; ``S0 = EI int N''^T N'' + c_a M + K_f + c_v C_f``, ``S1 = -2 m c
    leading factors are unchanged, so this is bit for bit a full factorisation; at constant
    speed on a uniform track nothing changes and nothing is re-factored) and, only then, the
    unit responses ``g_w = A^-1 e_{c_w}`` of the contact DOFs and their compliance matrix;
-4. solves ``A u_free = 16/dt^2 M P + 4/dt C Q`` (:mod:`.newmark`), the vehicle's free
-   response, the exact scalar contact law (Hertz or linear, :mod:`.contact`) on ``delta =
-   delta_free - (g[c] - h_w) F``, and ``u = u_free + F g``.
+4. solves ``A u_free = 16/dt^2 M P + 4/dt C Q`` (:mod:`.newmark`); takes the railhead under
+   every wheel at its own ``x_i = s + r_i`` (:func:`~.irregularity.railhead`, zero for ``x_i
+   <= 0``), the vehicle's free response (its step map, :class:`~.vehicle.VehicleState`: free
+   wheelset displacements and wheel compliance ``H``), and solves the contact forces of all
+   wheels together and exactly on ``delta_i = delta_free_i - sum_j (G_ij - H_ij) F_j``
+   (:func:`~.contact.solve_contacts`; one wheel: the scalar solve, bit for bit); then ``u =
+   u_free + sum_i F_i g_i`` and the vehicle's history. Moving forces: ``F_i`` = wheel ``i``'s
+   static load.
 
 Why this design: every case (uniform, one or many change points, constant speed or a ramp,
-one or many contact DOFs) takes the same path, exact to round-off, with no fallback. The
+one wheel or many) takes the same path, exact to round-off, with no fallback. The
 no-pivot band LU of 1202 unknowns (half-bandwidth 3) costs ~15 us compiled and about half
 that on average when restarted at the first changed row while a change point crosses the
 mesh. Fixed factors joined at the moving element (the former twisted solve) could save at
@@ -36,8 +41,7 @@ Numba compiles the kernel on first use (30-40 s, then ~2-3 s from the cache; :mo
 
 Sign conventions: displacements down +, contact force ``F >= 0`` pushes the rail down and the
 wheel up, indentation ``delta > 0`` is compression, irregularity up +. Units SI.
-The linear algebra takes any number of contact DOFs; the coupled vehicle here has one wheel
-(or, for ``LAW_MOVING_FORCE``, one constant force ``W`` at every contact DOF).
+The linear algebra, the vehicle step map and the contact solve take any number of wheels.
 """
 from __future__ import annotations
 
@@ -49,9 +53,9 @@ import numpy as np
 from ._jit import jit
 from .banded import HALF, WIDTH, assemble_rows, compliance_of, factor_from, matvec_add, \
     set_unit_loads, solve_many, superpose
-from .contact import solve_hertz, solve_linear
+from .contact import solve_contacts
 from .foundation import element_foundation, swept_elements
-from .irregularity import height_at
+from .irregularity import I_AMPLITUDE, railhead_compiled as _railhead
 
 #: Rows of :attr:`RailState.bands`: the parts, then the current effective and damping bands.
 S0, S1, S2, S3, D0, D1, MASS, EFF, DAMP = range(9)
@@ -63,10 +67,14 @@ S0, S1, S2, S3, D0, D1, MASS, EFF, DAMP = range(9)
 LAW_MOVING_FORCE, LAW_HERTZ, LAW_LINEAR = 0, 1, 2
 #: Rows of the ``out`` records: the fields of :class:`~.solver.StepBatch` in order.
 OUT_ROWS = 9
-
-_hertz = jit(solve_hertz)
-_linear = jit(solve_linear)
-_height = jit(height_at)
+#: Columns of the per-wheel ``wheels`` array of :func:`advance`: offset r_i (m), contact
+#: constant (K_H in N/m^1.5 or K_L in N/m), static load (N).
+W_OFFSET, W_CONSTANT, W_STATIC_LOAD, W_COLUMNS = range(4)
+#: Rows of the per-wheel records ``wheel_out[row, step, wheel]``: the ``wheel_*`` fields of
+#: :class:`~.solver.StepBatch` in order.
+R_FORCE, R_DELTA, R_CONTACT, R_RAILHEAD, R_RAIL, R_WHEELSET, WHEEL_ROWS = range(7)
+#: Return code of :func:`advance` when the coupled contact solve did not converge.
+NOT_CONVERGED = -2
 
 
 class RailState(NamedTuple):
@@ -97,17 +105,6 @@ class RailState(NamedTuple):
     def responses(self) -> np.ndarray:
         """Unit responses ``g_w = A^-1 e_{c_w}`` (m/N), one row per contact DOF."""
         return self.solutions[1:]
-
-
-class VehicleState(NamedTuple):
-    """The sprung vehicle's step map (see :class:`~.vehicle.SprungVehicle`), updated in place."""
-
-    step_map: np.ndarray       # (7, 6) history -> next history (rows 0-5), free wheelset (row 6)
-    constant: np.ndarray       # (6,) gravity part of the next history
-    per_newton: np.ndarray     # (6,) contact-force part of the next history
-    history: np.ndarray        # (6,) scaled history [P; Q]
-    previous: np.ndarray       # (6,) the history before
-    wheel: np.ndarray          # (2,) free wheelset constant (m), wheelset compliance h_w (m/N)
 
 
 @jit
@@ -200,24 +197,52 @@ def _ramp(par, state):
 
 
 @jit
-def _wheel_contact(rail, vehicle, par, irregularity):
-    """Vehicle free response and the exact contact solve: ``(force, delta, wheelset)``."""
-    z = np.zeros(7)
-    for r in range(7):
-        for k in range(6):
+def _vehicle_free(vehicle, z):
+    """``z = step_map @ history``: the next history without its constant and force parts
+    (the first ``2n`` entries), then the free wheelset displacements (gravity part added)."""
+    rows, cols = vehicle.step_map.shape
+    for r in range(rows):
+        z[r] = 0.0
+        for k in range(cols):
             z[r] += vehicle.step_map[r, k] * vehicle.history[k]
-    wheel_free = z[6] + vehicle.wheel[0]
-    c, h_w = rail.contact_dofs[0], vehicle.wheel[1]
-    delta_free = wheel_free - rail.solutions[0, c] + irregularity
-    compliance = rail.compliance[0, 0] - h_w
-    if par[P_LAW] == LAW_LINEAR:
-        force, delta = _linear(delta_free, compliance, par[P_LINEAR])
-    else:
-        force, delta = _hertz(delta_free, compliance, par[P_HERTZ])
+    n2 = vehicle.history.shape[0]
+    for i in range(rows - n2):
+        z[n2 + i] = z[n2 + i] + vehicle.wheel_constant[i]
+
+
+@jit
+def _vehicle_update(vehicle, z, forces, wheelset):
+    """The vehicle's new history for the contact forces; wheelset displacements (m) into
+    ``wheelset``."""
+    n2, w = vehicle.history.shape[0], forces.shape[0]
     vehicle.previous[:] = vehicle.history
-    for k in range(6):
-        vehicle.history[k] = z[k] + vehicle.constant[k] + force * vehicle.per_newton[k]
-    return force, delta, wheel_free + force * h_w
+    for k in range(n2):
+        acc = z[k] + vehicle.constant[k]
+        for j in range(w):
+            acc += forces[j] * vehicle.per_newton[j, k]
+        vehicle.history[k] = acc
+    for i in range(w):
+        y = z[n2 + i]
+        for j in range(w):
+            y += forces[j] * vehicle.compliance[i, j]
+        wheelset[i] = y
+
+
+@jit
+def _contacts(rail, vehicle, wheels, law, z, railheads, forces, deltas, wheelset, work):
+    """Vehicle free response and the coupled exact contact solve of every wheel (step 4 of
+    the module docstring). ``work``: ``(1 + w, w)`` scratch. Returns the sweeps used or -1."""
+    w = forces.shape[0]
+    _vehicle_free(vehicle, z)
+    n2 = vehicle.history.shape[0]
+    delta_free, combined = work[0], work[1:]
+    for i in range(w):
+        delta_free[i] = z[n2 + i] - rail.solutions[0, rail.contact_dofs[i]] + railheads[i]
+        for j in range(w):
+            combined[i, j] = rail.compliance[i, j] - vehicle.compliance[i, j]
+    sweeps = solve_contacts(delta_free, combined, law, wheels[:, W_CONSTANT], forces, deltas)
+    _vehicle_update(vehicle, z, forces, wheelset)
+    return sweeps
 
 
 @jit
@@ -231,11 +256,19 @@ def _update_history(u, pq):
 
 
 @jit
-def advance(rail, vehicle, par, state, out, n_steps):
-    """Up to ``n_steps`` steps, stopping at ``par[P_DISTANCE]``; step ``k`` recorded in
-    ``out[:, k]``. Returns ``(steps done, column of a zero pivot or -1)``."""
-    dt = par[P_DT]
-    forces = np.full(rail.contact_dofs.shape[0], par[P_STATIC_LOAD])
+def advance(rail, vehicle, par, state, wheels, spec, terms, forces, out, wheel_out, n_steps):
+    """Up to ``n_steps`` steps, stopping at ``par[P_DISTANCE]``; step ``k`` of the leading
+    wheel in ``out[:, k]`` (the one-wheel record), of every wheel in ``wheel_out[:, k, :]``
+    (rows ``R_*``). ``wheels``: ``(w, W_COLUMNS)`` per-wheel constants; ``spec, terms``: the
+    railhead (:func:`~.irregularity.railhead_from_config`), its amplitude taken from
+    ``state[T_AMPLITUDE]`` each call; ``forces``: the contact forces of the last step (the
+    first guess of the coupled solve), updated. Returns ``(steps done, code)``: code -1, the
+    column of a zero pivot, or :data:`NOT_CONVERGED`."""
+    dt, law, w = par[P_DT], int(par[P_LAW]), forces.shape[0]
+    z = np.zeros(vehicle.step_map.shape[0])
+    railheads, deltas, wheelset = np.zeros(w), np.zeros(w), np.zeros(w)
+    work = np.zeros((1 + w, w))
+    spec[I_AMPLITUDE] = state[T_AMPLITUDE]
     for k in range(n_steps):
         if state[T_POSITION] >= par[P_DISTANCE] - 1e-9:
             return k, -1
@@ -246,20 +279,28 @@ def advance(rail, vehicle, par, state, out, n_steps):
         bad = rail_step(rail, par, position, speed, accel, changed)
         if bad >= 0:
             return k, bad
-        irregularity = _height(position, state[T_AMPLITUDE], par[P_WAVELENGTH], par[P_RAMP])
-        if par[P_LAW] == LAW_MOVING_FORCE:
-            force, delta, wheel = par[P_STATIC_LOAD], math.nan, math.nan
-        else:
-            force, delta, wheel = _wheel_contact(rail, vehicle, par, irregularity)
-        forces[0] = force
+        for i in range(w):
+            railheads[i] = _railhead(position + wheels[i, W_OFFSET], spec, terms)
+        if law == LAW_MOVING_FORCE:
+            for i in range(w):
+                forces[i], deltas[i], wheelset[i] = wheels[i, W_STATIC_LOAD], math.nan, math.nan
+        elif _contacts(rail, vehicle, wheels, law, z, railheads, forces, deltas, wheelset,
+                       work) < 0:
+            return k, NOT_CONVERGED
         u = rail.solutions[0]
         superpose(u, rail.solutions[1:], forces)
         _update_history(u, rail.pq)
         state[T_POSITION], state[T_TIME] = position, state[T_TIME] + dt
-        state[T_FORCE], state[T_DELTA] = force, delta
-        in_contact = par[P_LAW] == LAW_MOVING_FORCE or delta > 0.0
-        record = (state[T_TIME], position, speed, force, delta, irregularity,
-                  1.0 if in_contact else 0.0, u[rail.contact_dofs[0]], wheel)
+        state[T_FORCE], state[T_DELTA] = forces[0], deltas[0]
+        for i in range(w):
+            in_contact = law == LAW_MOVING_FORCE or deltas[i] > 0.0
+            wheel_out[R_FORCE, k, i], wheel_out[R_DELTA, k, i] = forces[i], deltas[i]
+            wheel_out[R_CONTACT, k, i] = 1.0 if in_contact else 0.0
+            wheel_out[R_RAILHEAD, k, i] = railheads[i]
+            wheel_out[R_RAIL, k, i] = u[rail.contact_dofs[i]]
+            wheel_out[R_WHEELSET, k, i] = wheelset[i]
+        record = (state[T_TIME], position, speed, forces[0], deltas[0], railheads[0],
+                  wheel_out[R_CONTACT, k, 0], u[rail.contact_dofs[0]], wheelset[0])
         for row in range(OUT_ROWS):
             out[row, k] = record[row]
     return n_steps, -1

@@ -24,9 +24,12 @@ from .params import ConfigError
 ELEMENT_LENGTH = 0.1
 #: Mesh beyond the outer wheels of the automatic mesh (m): the paper's 30 m on each side.
 MARGIN = 30.0
-#: Least mesh beyond the outer wheels of a vehicle with several wheels (m; MODEL.md section 9:
-#: 20 m or more; results change < 0.5 % of the peak between 20, 30 and 40 m, see the tests).
-MIN_MARGIN = 20.0
+#: Least mesh beyond the outer wheels of a vehicle with several wheels (m). MODEL.md section 9
+#: asks for 20 m or more and convergence shown: a half car on a rough n = 8 transition gives
+#: peak-force differences against a 60 m margin of 0.89 % at 20 m, 0.51 % at 25 m, 0.28 % at
+#: 30 m and 0.14 % at 40 m (of the peak; waves reflected at the clamped ends, not the static
+#: decay). 0.5 % needs 30 m, the automatic margin (test_model_multiwheel).
+MIN_MARGIN = 30.0
 #: Smallest beta times the margin: the static deflection e^(-beta r) has fallen below 1e-6 of
 #: its peak at the clamped ends (e^-14 = 8e-7); for one wheel the margin is L/2.
 MIN_DECAY = 14.0
@@ -78,8 +81,11 @@ def check_vehicle(cfg: Mapping[str, Any]) -> None:
 
 
 def decay_rate(cfg: Mapping[str, Any]) -> float:
-    """beta = (k / 4EI)^(1/4) (1/m) of the softer track part."""
-    k = cfg['foundation.stiffness'] * min(1.0, cfg['transition.stiffness_ratio'])
+    """beta = (k / 4EI)^(1/4) (1/m) of the softest track part (transition or segments)."""
+    ratios = [1.0, cfg['transition.stiffness_ratio']]
+    ratios += [seg['stiffness_ratio'] if isinstance(seg, Mapping) else seg[1]
+               for seg in cfg.get('track.segments') or ()]
+    k = cfg['foundation.stiffness'] * min(ratios)
     return (k / (4.0 * cfg['rail.flexural_rigidity'])) ** 0.25
 
 
@@ -93,10 +99,17 @@ def required_margin(cfg: Mapping[str, Any]) -> float:
 def resolve_mesh(cfg: dict[str, Any]) -> dict[str, Any]:
     """``cfg`` with ``mesh.length = 0`` / ``mesh.elements = 0`` replaced by the automatic
     values (see the module docstring); other values unchanged."""
+    if cfg['mesh.length'] == 0.0 and cfg['mesh.elements'] == 0:
+        # whole elements of ELEMENT_LENGTH, so that a wheel between nodes is named as such
+        elements = math.ceil(round((vehicle_span(cfg) + 2.0 * MARGIN) / ELEMENT_LENGTH, 6))
+        cfg['mesh.length'], cfg['mesh.elements'] = elements * ELEMENT_LENGTH, elements
     if cfg['mesh.length'] == 0.0:
         cfg['mesh.length'] = vehicle_span(cfg) + 2.0 * MARGIN
     if cfg['mesh.elements'] == 0:
-        cfg['mesh.elements'] = int(round(cfg['mesh.length'] / ELEMENT_LENGTH))
+        elements = max(4, int(round(cfg['mesh.length'] / ELEMENT_LENGTH)))
+        span = int(round(vehicle_span(cfg) / ELEMENT_LENGTH))
+        elements += (elements - span) % 2        # wheels centred (one wheel: the middle node)
+        cfg['mesh.elements'] = elements
     return cfg
 
 

@@ -231,10 +231,12 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
        "Stiffness profile: a list of {start_m, stiffness_ratio} (n_j = k_j/k1 from start_m on, "
        "k1 before the first; damping by transition.damping_rule), start_m increasing; empty: "
        "the two-segment shorthand transition.position/stiffness_ratio"),
-    _p("mesh.length", "float", 60.0, "m", "Length of the moving-element domain (load in the middle)",
-       **_POS),
-    _p("mesh.elements", "int", 600, "", "Number of equal elements (even: the load sits on a node)",
-       minimum=4, maximum=100000),
+    _p("mesh.length", "float", 0.0, "m",
+       "Length of the moving-element domain; 0 = automatic: 30 m ahead of the leading and "
+       "behind the last wheel (60 m for one wheel, the paper's)", **_NONNEG),
+    _p("mesh.elements", "int", 0, "",
+       "Number of equal elements; 0 = automatic: elements of 0.1 m (600 for 60 m, the paper's)",
+       minimum=0, maximum=100000),
     _p("solver.dt", "float", 0.0005, "s", "Newmark time step", maximum=0.01, **_POS),
     _p("solver.distance", "float", 90.0, "m",
        "Travel of the contact point at which the run ends; 0: unbounded (an endless run, as "
@@ -487,6 +489,9 @@ def _check_speed(cfg: Mapping[str, Any]) -> None:
 
 
 def _check_mesh(cfg: Mapping[str, Any]) -> None:
+    from .layout import wheel_offsets   # layout raises this module's ConfigError
+    if len(wheel_offsets(cfg)) > 1:
+        return      # several wheels: layout.check_mesh, beta * margin >= 14 beyond the outer wheels
     if cfg["mesh.elements"] % 2:
         raise ConfigError(f"mesh.elements={cfg['mesh.elements']!r} must be even so that the "
                           f"load sits on the middle node: allowed even integers in "
@@ -557,8 +562,10 @@ def _warn_transition_out_of_reach(cfg: Mapping[str, Any]) -> None:
 
 def _check_cross(cfg: dict[str, Any]) -> None:
     """The checks between parameters, in the order a person fixes them."""
+    from .layout import check_layout   # layout raises this module's ConfigError
     _check_speed(cfg)
     _check_mesh(cfg)
+    check_layout(cfg)
     _check_track(cfg)
     _check_irregularity(cfg)
     _check_time_step(cfg)
@@ -633,6 +640,8 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     cfg = defaults()
     for key, value in config.items():
         cfg[key] = _check_value(SCHEMA[key], value)
+    from .layout import resolve_mesh   # mesh.length/elements 0: sized from the vehicle
+    resolve_mesh(cfg)
     _check_cross(cfg)
     return cfg
 

@@ -1,9 +1,11 @@
 """The coupled train-track Newmark step: :class:`TrackVehicleModel`.
 
 Set-up (matrices, static start, run-time changes) is here; every time step runs in the
-compiled kernel (:mod:`.kernel`, design and sign conventions there): kinematics of the speed
-ramp, the foundation under the moving mesh, the band solve, the vehicle and the exact scalar
-contact solve. Sign convention: see :mod:`rail_mem_sim.model.contact`.
+compiled kernel (:mod:`.kernel`, design and
+sign conventions there): kinematics of the speed ramp, the foundation under the moving mesh,
+the band solve, the vehicle and the exact contact solve of all wheels together. One wheel or
+several (:mod:`.layout`: leading wheel at r = 0, the others at r_i < 0, each at x_i = s + r_i).
+Sign convention: see :mod:`rail_mem_sim.model.contact`.
 """
 from __future__ import annotations
 
@@ -14,13 +16,14 @@ import numpy as np
 
 from . import kernel
 from .beam import MovingElementRail
-from .contact import hertz_constant, hertz_indentation, linear_constant
-from .foundation import FoundationProfile
-from .irregularity import height_at
-from .jumps import EpisodeTracker
+from .contact import MAX_SWEEPS, hertz_constant, hertz_indentation, linear_constant
+from .foundation import profile_from_config
+from .irregularity import railhead, railhead_from_config
+from .jumps import WheelEpisodes
+from .layout import wheel_offsets
 from .newmark import NewmarkConstants
 from .params import ConfigError, critical_speed, validate
-from .vehicle import SprungVehicle
+from .vehicle import build_vehicle
 
 
 @dataclass
@@ -31,6 +34,10 @@ class StepBatch:
     positive down, ``irregularity`` positive up, ``indentation`` positive in compression.
     For ``vehicle.model = moving_force`` the indentation and wheelset displacement are NaN.
     With the linear contact law ``in_contact`` is False where the force is tensile.
+
+    The one-wheel fields are the leading wheel's. The ``wheel_*`` fields hold every wheel,
+    shape ``(steps, wheels)``, leading wheel first (column 0 equals the one-wheel field);
+    ``wheel_irregularity`` is the railhead under each wheel at its own ``x_i = s + r_i``.
     """
 
     time: np.ndarray
@@ -42,14 +49,22 @@ class StepBatch:
     in_contact: np.ndarray
     rail_deflection_contact: np.ndarray
     wheelset_displacement: np.ndarray
+    wheel_contact_force: np.ndarray
+    wheel_indentation: np.ndarray
+    wheel_in_contact: np.ndarray
+    wheel_irregularity: np.ndarray
+    wheel_rail_deflection: np.ndarray
+    wheel_wheelset_displacement: np.ndarray
 
     def __len__(self) -> int:
         return len(self.time)
 
     @classmethod
-    def from_records(cls, out: np.ndarray) -> "StepBatch":
-        """From the kernel's ``(9, steps)`` records, rows in field order."""
-        return cls(**{f.name: (out[k] != 0.0 if f.name == "in_contact" else out[k].copy())
+    def from_records(cls, out: np.ndarray, wheel_out: np.ndarray) -> "StepBatch":
+        """From the kernel's ``(9, steps)`` records (rows in field order) and the per-wheel
+        ``(6, steps, wheels)`` records (rows: the ``wheel_*`` fields in order)."""
+        rows = [*out, *wheel_out]
+        return cls(**{f.name: (rows[k] != 0.0 if f.name.endswith("in_contact") else rows[k].copy())
                       for k, f in enumerate(fields(cls))})
 
 
@@ -69,23 +84,33 @@ class TrackVehicleModel:
     # -- set-up ---------------------------------------------------------------------------
     def reset(self) -> None:
         """Steady-state start at the current parameters: moving-frame static deflection
-        under W at the initial speed, vehicle in static equilibrium, at travel s = 0."""
+        under the static wheel loads at the initial speed, vehicle in static equilibrium on
+        it, at travel s = 0."""
         cfg = self.config
         self.newmark = NewmarkConstants(cfg["solver.dt"])
         self.rail = MovingElementRail(cfg, self.newmark)
-        self.vehicle = SprungVehicle(cfg, self.newmark)
+        self.vehicle = build_vehicle(cfg, self.newmark)
         self.moving_force = cfg["vehicle.model"] == "moving_force"
-        self.static_load = self.vehicle.static_load
+        self.wheel_offsets = wheel_offsets(cfg)
+        self.static_loads = self.vehicle.static_loads.copy()
+        self.static_load = float(self.static_loads[0])
         self.hertz = hertz_constant(cfg["contact.young_modulus"], cfg["contact.poisson_ratio"],
                                     cfg["contact.wheel_radius"], cfg["contact.rail_radius"])
         self.linear = cfg["contact.model"] == "linear"
-        self.contact_stiffness = linear_constant(self.hertz, self.static_load)
+        self.contact_stiffnesses = np.array([linear_constant(self.hertz, w) for w in self.static_loads])
+        self.contact_stiffness = float(self.contact_stiffnesses[0])
+        self._spec, self._terms = railhead_from_config(cfg)
+        self._wheels = np.zeros((self.wheel_count, kernel.W_COLUMNS))
+        self._wheels[:, kernel.W_OFFSET] = self.wheel_offsets
+        self._wheels[:, kernel.W_CONSTANT] = self.contact_stiffnesses if self.linear else self.hertz
+        self._wheels[:, kernel.W_STATIC_LOAD] = self.static_loads
         self.stiffness_ratio = cfg["transition.stiffness_ratio"]
         self._par = self._parameters()
         self._state = np.zeros(kernel.N_STATE)
         self._state[[kernel.T_SPEED, kernel.T_TARGET]] = cfg["vehicle.speed"]
         self._state[kernel.T_AMPLITUDE] = cfg["irregularity.amplitude"]
-        self.episodes = EpisodeTracker()
+        self.wheel_episodes = WheelEpisodes(self.wheel_offsets)
+        self.episodes = self.wheel_episodes.trackers[0]      # the leading wheel's
         self.steps = 0
         self._configure()
         self._static_start()
@@ -109,30 +134,28 @@ class TrackVehicleModel:
 
     def _configure(self) -> None:
         """(Re)build all matrices for the current speed, acceleration and foundation."""
-        profile = FoundationProfile.from_config(self.config, self.stiffness_ratio)
-        self.rail.configure(profile, self.position, self.speed, self.acceleration)
+        self.profile = profile_from_config(self.config, self.stiffness_ratio)
+        self.rail.configure(self.profile, self.position, self.speed, self.acceleration)
 
     def _static_start(self) -> None:
         rail, veh = self.rail, self.vehicle
-        u = rail.static_deflection(self.speed, self.static_load)
+        u = rail.static_deflection(self.speed, self.static_loads)
         rail.state.u[:] = u
         p, q = rail.history_buffer
         p[:], q[:] = self.newmark.history(u, 0.0, 0.0)
-        delta = (self.static_load / self.contact_stiffness if self.linear
-                 else hertz_indentation(self.static_load, self.hertz))
-        veh.set_static(u[rail.contact_dof] + delta - self._irregularity(0.0))
-        self._state[kernel.T_FORCE], self._state[kernel.T_DELTA] = self.static_load, delta
+        loads = self.static_loads
+        delta = (loads / self.contact_stiffnesses if self.linear
+                 else np.array([hertz_indentation(w, self.hertz) for w in loads]))
+        railheads = np.array([railhead(r, self._spec, self._terms) for r in self.wheel_offsets])
+        veh.set_static(u[rail.state.contact_dofs] + delta - railheads)
+        self._state[kernel.T_FORCE], self._state[kernel.T_DELTA] = loads[0], delta[0]
+        self._forces = loads.copy()
         self._vehicle = veh.kernel_state()
-
-    def _irregularity(self, x: float) -> float:
-        cfg = self.config
-        return height_at(x, self.irregularity_amplitude, cfg["irregularity.wavelength"],
-                         cfg["irregularity.ramp_length"])
 
     # -- run-time changes -----------------------------------------------------------------
     def _speed_limit(self, ratio: float) -> float:
         cfg = self.config
-        k = cfg["foundation.stiffness"] * min(1.0, ratio)
+        k = min(cfg["foundation.stiffness"] * min(1.0, ratio), self.profile.stiffness.min())
         return critical_speed(k, cfg["rail.flexural_rigidity"], cfg["rail.mass_per_length"])
 
     def set_target_speed(self, speed: float) -> None:
@@ -143,7 +166,12 @@ class TrackVehicleModel:
         self._state[kernel.T_TARGET] = float(speed)
 
     def set_stiffness_ratio(self, ratio: float) -> None:
-        """Change k2/k1 beyond the transition now (rebuilds the matrices)."""
+        """Change k2/k1 beyond the transition now (rebuilds the matrices). Works on the
+        two-segment shorthand (``transition.*``), not on ``track.segments``."""
+        if self.config.get("track.segments"):
+            raise ConfigError(f"transition.stiffness_ratio={ratio!r} cannot be set at run time on a "
+                              f"track.segments profile: the run-time change works on the "
+                              f"two-segment shorthand transition.position/transition.stiffness_ratio")
         cfg = dict(self.config, **{"transition.stiffness_ratio": ratio,
                                    "vehicle.speed": max(self.speed, self.target_speed)})
         self.stiffness_ratio = validate(cfg)["transition.stiffness_ratio"]
@@ -169,6 +197,16 @@ class TrackVehicleModel:
                              doc="Contact force of the last step (N, >= 0 for Hertz).")
     indentation = property(lambda self: float(self._state[kernel.T_DELTA]),
                            doc="Indentation of the last step (m, compression +).")
+
+    @property
+    def wheel_count(self) -> int:
+        """Number of wheels on the rail (1 for the sprung mass and a single moving force)."""
+        return len(self.wheel_offsets)
+
+    @property
+    def contact_forces(self) -> np.ndarray:
+        """Contact force of every wheel at the last step (N, leading first)."""
+        return self._forces.copy()
 
     @property
     def u(self) -> np.ndarray:
@@ -198,26 +236,38 @@ class TrackVehicleModel:
 
     @property
     def episode_count(self) -> int:
-        """Loss-of-contact episodes since the start (the one in progress included)."""
+        """Loss-of-contact episodes of the leading wheel since the start (the one in progress
+        included)."""
         return self.episodes.count
+
+    @property
+    def episode_counts(self) -> list[int]:
+        """Loss-of-contact episodes of every wheel since the start, leading first."""
+        return self.wheel_episodes.counts
 
     def rail_profile(self) -> tuple[np.ndarray, np.ndarray]:
         """Moving coordinates r (m) of the nodes and the rail deflection there (m, down +)."""
         return self.rail.nodes.copy(), self.u[0::2].copy()
 
     def vehicle_state(self) -> dict:
-        """Car body, bogie and wheelset displacement/velocity/acceleration (down +, SI)."""
+        """Displacement/velocity/acceleration of every vehicle DOF (down +, pitch nose-down +,
+        SI): car body, bogie, wheelset for the sprung mass; see :mod:`.vehicle` for the half car."""
         return self.vehicle.state()
 
     # -- stepping -------------------------------------------------------------------------
     def advance(self, n_steps: int) -> StepBatch:
         """Advance up to ``n_steps`` time steps (fewer if ``solver.distance`` is reached)."""
         out = np.empty((kernel.OUT_ROWS, n_steps))
+        wheel_out = np.empty((kernel.WHEEL_ROWS, n_steps, self.wheel_count))
         done, bad = kernel.advance(self.rail.state, self._vehicle, self._par, self._state,
-                                   out, n_steps)
+                                   self._wheels, self._spec, self._terms, self._forces,
+                                   out, wheel_out, n_steps)
         self.steps += done
-        batch = StepBatch.from_records(out[:, :done])
-        self.episodes.update(batch.position, batch.in_contact, batch.time)
+        batch = StepBatch.from_records(out[:, :done], wheel_out[:, :done])
+        self.wheel_episodes.update(batch.position, batch.wheel_in_contact, batch.time)
+        if bad == kernel.NOT_CONVERGED:
+            raise RuntimeError(f"the coupled contact solve of {self.wheel_count} wheels did not "
+                               f"converge in {MAX_SWEEPS} sweeps at t = {self.time:.6g} s")
         if bad >= 0:
             raise np.linalg.LinAlgError(f"zero pivot in column {bad} of the effective matrix "
                                         f"at t = {self.time:.6g} s")

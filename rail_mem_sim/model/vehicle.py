@@ -26,6 +26,10 @@ CAR, BOGIE, WHEELSET = 0, 1, 2
 #: Half-car DOFs: car body bounce and pitch, front and rear bogie bounce and pitch, 4 wheels.
 (BODY_Z, BODY_PITCH, FRONT_Z, FRONT_PITCH, REAR_Z, REAR_PITCH) = range(6)
 HALF_CAR_DOFS = 10
+#: Names of the half car's DOFs in order (``car<j>.`` in front for car ``j`` of a train).
+HALF_CAR_NAMES = ('body_z', 'body_pitch', 'front_bogie_z', 'front_bogie_pitch', 'rear_bogie_z',
+                  'rear_bogie_pitch', 'wheelset_1_z', 'wheelset_2_z', 'wheelset_3_z',
+                  'wheelset_4_z')
 
 
 class VehicleState(NamedTuple):
@@ -81,6 +85,8 @@ class LinearVehicle:
         self._compliance = np.ascontiguousarray(self.response[self.wheel_dofs])
         self.history = np.zeros(2 * n)
         self._previous = np.zeros(2 * n)
+        #: DOF names for :meth:`state` (None: the sprung mass's car body, bogie, wheelset).
+        self.dof_names: list[str] | None = None
 
     @property
     def wheel_count(self) -> int:
@@ -125,10 +131,14 @@ class LinearVehicle:
         return self.history[n:] + self._previous[n:]
 
     def state(self) -> dict:
-        """Displacement, velocity and acceleration of every DOF (SI)."""
+        """Displacement, velocity and acceleration of every DOF (SI), and their ``names``
+        where the vehicle has them (the half car and trains; not the sprung mass)."""
         n, y = len(self.masses), self.displacement
         v, a = self.newmark.rates(y, self.history[:n], self.history[n:])
-        return {'displacement': y, 'velocity': v, 'acceleration': a}
+        state = {'displacement': y, 'velocity': v, 'acceleration': a}
+        if self.dof_names is not None:
+            state['names'] = list(self.dof_names)
+        return state
 
 
 class SprungVehicle(LinearVehicle):
@@ -151,14 +161,6 @@ class SprungVehicle(LinearVehicle):
         bogie = wheelset + (mc + mb) * g / self.stiffness[2, 2]
         car = bogie + mc * g / self.stiffness[0, 0]
         self._set_history(np.array([car, bogie, wheelset]))
-
-    def kernel_state(self):
-        """The one-wheel step map in the layout of the current compiled step (7x6 map, the
-        per-newton column as a vector, ``wheel = (free constant, h_w)``)."""
-        from .kernel import VehicleState as OneWheelState
-        return OneWheelState(self._map, self._constant, self._per_newton[0], self.history,
-                             self._previous, np.array([self._wheel_constant[0],
-                                                       self._compliance[0, 0]]))
 
 
 def _spring(n: int, k: float, upper: dict, lower: dict) -> np.ndarray:
@@ -215,8 +217,11 @@ def half_car(cfg: dict, newmark: NewmarkConstants, cars: int = 1) -> LinearVehic
     masses, k, c, gravity = half_car_matrices(cfg)
     blocks = [np.kron(np.eye(cars), a) for a in (k, c)]
     wheels = (np.arange(cars)[:, None] * HALF_CAR_DOFS + np.arange(6, 10)[None, :]).ravel()
-    return LinearVehicle(np.tile(masses, cars), blocks[0], blocks[1], np.tile(gravity, cars),
-                         wheels, newmark, np.tile(half_car_static_loads(cfg), cars))
+    vehicle = LinearVehicle(np.tile(masses, cars), blocks[0], blocks[1], np.tile(gravity, cars),
+                            wheels, newmark, np.tile(half_car_static_loads(cfg), cars))
+    vehicle.dof_names = (list(HALF_CAR_NAMES) if cars == 1 else
+                         [f'car{j}.{name}' for j in range(cars) for name in HALF_CAR_NAMES])
+    return vehicle
 
 
 def build_vehicle(cfg: dict, newmark: NewmarkConstants) -> LinearVehicle:
