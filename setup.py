@@ -34,6 +34,7 @@ setup(
             'rail-mem-replay = rail_mem_sim.nodes.replay_node:main',
             'rail-mem-analyze = rail_mem_sim.cli.analyze:main',
             'rail-mem-pipeline = rail_mem_sim.cli.pipeline:main',
+            'rail-mem-foxglove = rail_mem_sim.nodes.foxglove_bridge:main',
         ],
     },
 )
