@@ -1,0 +1,78 @@
+"""Endless runs: solver.distance = 0 is unbounded in the model and sim_node's default, and
+nothing kept per step or per episode grows with the distance. The study refuses it."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rail_mem_sim.cli import study
+from rail_mem_sim.model import kernel
+from rail_mem_sim.model.jumps import EpisodeTracker, episodes
+from rail_mem_sim.model.params import SCHEMA, ConfigError, check_run, load_config, validate
+from rail_mem_sim.model.solver import TrackVehicleModel
+
+OLD_RUN_M = 90.0
+
+
+def test_distance_zero_is_allowed_and_documented_as_unbounded():
+    distance = SCHEMA['solver.distance']
+    assert distance.minimum == 0.0 and distance.min_inclusive
+    assert 'unbounded' in distance.description
+    with pytest.raises(ConfigError, match='solver.distance'):
+        validate({'solver.distance': -1.0})
+
+
+def test_the_model_runs_past_any_end_and_never_finishes():
+    model = TrackVehicleModel(load_config(overrides=['solver.distance=0', 'irregularity.amplitude=5e-5']))
+    assert math.isinf(model._par[kernel.P_DISTANCE])
+    steps = int(10 * OLD_RUN_M / (90.0 * 0.0005)) + 200     # 10 x the old run at 90 m/s
+    batch = model.advance(steps)
+    assert len(batch) == steps, 'a full batch: no distance limit cut it short'
+    assert model.position > 10 * OLD_RUN_M and not model.finished
+    # Finite runs still end where they should.
+    finite = TrackVehicleModel(load_config(overrides=['solver.distance=4.5']))
+    finite.advance(1000)
+    assert finite.finished and finite.position == pytest.approx(4.5, abs=0.05)
+
+
+def test_episode_tracking_counts_all_but_keeps_a_bounded_number():
+    # 5000 one-sample losses of contact fed in batches: every one counted, 1000 kept.
+    tracker = EpisodeTracker(keep=1000)
+    contact = np.ones(4 * 5000, dtype=bool)
+    contact[1::4] = False
+    position = np.arange(contact.size, dtype=float)
+    for start in range(0, contact.size, 777):
+        tracker.update(position[start:start + 777], contact[start:start + 777])
+    assert tracker.count == 5000 == len(episodes(position, contact))
+    kept = tracker.all()
+    last = episodes(position, contact)[-1]
+    assert len(kept) == 1000
+    assert (kept[-1].start_position, kept[-1].end_position) == (last.start_position, last.end_position)
+
+
+def test_the_study_refuses_an_endless_run(capsys):
+    with pytest.raises(ConfigError, match='endless run'):
+        check_run(validate({'solver.distance': 0.0}))
+    code = study.main(['run', '--set', 'solver.distance=0'])
+    err = capsys.readouterr().err
+    assert code != 0 and 'solver.distance=0 is an endless run' in err and 'solver.distance > 0' in err
+
+
+def test_sim_node_runs_endless_by_default():
+    rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
+    from ros_harness import Probe, start_node, stop
+    rclpy.init()
+    probe = Probe('endless_probe', topics=('sim/status',))
+    process = start_node('sim_node', params={'real_time_factor': 0.0})
+    try:
+        probe.wait_ready()
+        probe.wait_for(lambda: probe.latest('sim/status').distance > 10 * OLD_RUN_M, 20.0,
+                       f'sim_node to pass {10 * OLD_RUN_M:g} m')
+        status = probe.latest('sim/status')
+        assert status.target_distance == 0.0 and not status.finished and status.run_id == 0
+    finally:
+        probe.destroy_node()
+        rclpy.shutdown()
+        assert stop(process) == 0
