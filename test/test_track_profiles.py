@@ -196,3 +196,26 @@ def test_the_same_seed_is_the_same_realisation_in_the_study_and_the_node(tmp_pat
     assert expected[1].shape[1] > 0
     for got in (_railhead(node_cfg), _railhead(replayed)):
         assert all(np.array_equal(a, b) for a, b in zip(got, expected))
+
+
+def test_a_run_sees_the_railhead_that_railhead_heights_gives_bit_for_bit():
+    """The profile command's numbers are the model's: the irregularity under the wheel at
+    every step of a run equals railhead_heights at the step's positions."""
+    from rail_mem_sim.model.solver import TrackVehicleModel
+    cfg = load_config(CONFIG / "random_track.yaml", ["irregularity.dip_depth=0.001",
+                                                     "irregularity.dip_position=3"])
+    batch = TrackVehicleModel(cfg).advance(400)
+    spec, terms = ir.railhead_from_config(cfg)
+    assert np.array_equal(batch.irregularity, ir.railhead_heights(np.asarray(batch.position, float),
+                                                                   spec, terms))
+    assert np.abs(batch.irregularity).max() > 1e-3
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_shipped_examples_run_in_the_study(capsys, name):
+    import json
+
+    from rail_mem_sim.cli import study
+    assert study.main(["run", "--config", str(CONFIG / name)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["max_contact_force_N"] > summary["static_load_N"]
