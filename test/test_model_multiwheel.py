@@ -20,11 +20,11 @@ def _model(**overrides):
     return TrackVehicleModel(load_config(overrides=overrides))
 
 
-def _fourier_steady_state(r, speed, zeta, xi_max=50.0, points=200001):
+def _fourier_steady_state(r, speed, zeta, xi_max=50.0, points=50001):
     """Damped steady deflection per newton (m/N) at ``r`` (array) of a load at r = 0 moving at
     ``speed`` (MODEL.md section 8): (1/pi) int_0^xi_max Re[e^{i xi r} / (EI xi^4 - m v^2 xi^2
-    - i c v xi + k)] dxi by Simpson's rule on a fine grid (dxi = 2.5e-4 rad/m: > 100 points per
-    period of e^{i xi r} for |r| <= 200 m). The integrand decays as xi^-4: the tail beyond 50
+    - i c v xi + k)] dxi by Simpson's rule on a fine grid (dxi = 1e-3 rad/m: > 150 points per
+    period of e^{i xi r} for |r| <= 40 m). The integrand decays as xi^-4: the tail beyond 50
     rad/m is < 1/(3 EI 50^3) = 4e-13 m/N, 1e-5 of the peak. Checked below against the static
     Winkler solution and the single-load quadrature at r = 0."""
     c = 2 * zeta * math.sqrt(K * M)
@@ -32,8 +32,27 @@ def _fourier_steady_state(r, speed, zeta, xi_max=50.0, points=200001):
     d = EI * xi**4 - M * speed**2 * xi**2 + K - 1j * c * speed * xi
     weights = np.ones(points)
     weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
-    f = (np.exp(1j * np.outer(np.atleast_1d(r), xi)) / d).real
-    return f @ weights * (xi[1] - xi[0]) / 3.0 / math.pi
+    weights *= (xi[1] - xi[0]) / 3.0 / math.pi
+    r = np.atleast_1d(r)
+    out = np.empty(len(r))
+    for lo in range(0, len(r), 64):          # blocks: a few MB at a time
+        out[lo:lo + 64] = (np.exp(1j * np.outer(r[lo:lo + 64], xi)) / d).real @ weights
+    return out
+
+
+def _superposed(model, r, speed, reach=40.0):
+    """Sum over the wheels of W_i times the single-load steady state at r - r_i, from one table
+    on the mesh's node spacing (the offsets are whole elements); zero beyond ``reach`` m, where
+    the steady state is below e^(-beta reach) = 1e-14 of its peak."""
+    step = model.rail.element_length
+    table = _fourier_steady_state(step * np.arange(-round(reach / step), round(reach / step) + 1),
+                                  speed, 0.1)
+    total = np.zeros(len(r))
+    for load, ri in zip(model.static_loads, model.wheel_offsets):
+        k = np.rint((r - ri) / step).astype(int) + round(reach / step)
+        inside = (k >= 0) & (k < len(table))
+        total[inside] += load * table[k[inside]]
+    return total
 
 
 def test_fourier_reference_is_the_static_winkler_solution_and_the_single_load_integral():
@@ -49,19 +68,20 @@ def test_fourier_reference_is_the_static_winkler_solution_and_the_single_load_in
     assert _fourier_steady_state(0.0, v, 0.1)[0] == pytest.approx(at_zero, rel=1e-8)
 
 
-@pytest.mark.parametrize('speed', [90.0, 200.0])
-def test_car_of_moving_forces_is_the_superposed_fourier_steady_state(speed):
-    # Four moving forces on the damped beam (zeta = 0.1) against the sum of the exact single-load
-    # steady states, over the mesh 10 m beyond the outer wheels (away from the clamped ends),
-    # after 0.2 s; tolerance 1 % of the peak (issue 10; the error is 3e-6 of the peak here).
-    model = _model(**CAR_OF_FORCES, **SMOOTH, **{'vehicle.speed': speed})
+@pytest.mark.parametrize('speed, cars', [(90.0, 1), (200.0, 1), (200.0, 3)])
+def test_train_of_moving_forces_is_the_superposed_fourier_steady_state(speed, cars):
+    # Four (a car) or twelve (3 cars) moving forces on the damped beam (zeta = 0.1) against the
+    # sum of the exact single-load steady states, over the mesh 10 m beyond the outer wheels
+    # (away from the clamped ends), after 0.2 s; tolerance 1 % of the peak (issue 10; the error
+    # is 3e-6 of the peak here).
+    model = _model(**CAR_OF_FORCES, **SMOOTH, **{'vehicle.speed': speed, 'train.cars': cars})
     model.advance(400)
     r, w = model.rail_profile()
     keep = (r <= 10.0) & (r >= model.wheel_offsets[-1] - 10.0)
-    exact = sum(load * _fourier_steady_state(r[keep] - ri, speed, 0.1)
-                for load, ri in zip(model.static_loads, model.wheel_offsets))
+    exact = _superposed(model, r[keep], speed)
     error = np.abs(w[keep] - exact).max() / np.abs(exact).max()
     assert error < 0.01, error
+    assert error < 1e-5, error           # what it is: the reference's own tail cut
 
 
 def test_half_car_on_a_smooth_uniform_track_is_steady_from_the_first_step():
