@@ -76,3 +76,24 @@ def test_sim_node_runs_endless_by_default():
         probe.destroy_node()
         rclpy.shutdown()
         assert stop(process) == 0
+
+
+def test_sim_node_checks_a_finite_run_and_logs_config_warnings(tmp_path):
+    pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
+    from ros_harness import start_logged, start_node, stop, wait_for_log
+    # More steps than a run may take: refused at start, with the study's reason.
+    process = start_node('sim_node', params={'solver.distance': 5.0e6, 'solver.dt': 1.0e-4})
+    out, _ = process.communicate(timeout=30)
+    assert process.returncode == 2 and 'more than the 50,000,000 a run may take' in out, out
+    # A legal but doubtful run: said once each on the node's logger, not as Python warnings.
+    log = tmp_path / 'sim.log'
+    process = start_logged('sim_node', log, params={'solver.distance': 30.0, 'transition.stiffness_ratio': 8.0,
+                                                    'transition.position': 500.0})
+    try:
+        text = wait_for_log(log, 'MEM model ready', 30.0)
+    finally:
+        assert stop(process) == 0
+    warned = [line for line in text.splitlines() if '[WARN]' in line and 'configuration:' in line]
+    assert len(warned) == 2, text
+    assert any('has no effect' in line for line in warned) and any('analysis window' in line for line in warned)
+    assert 'ConfigWarning' not in text and 'warnings.warn' not in text

@@ -39,7 +39,8 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
 from rail_mem_sim import contract
-from rail_mem_sim.model.params import SCHEMA, ConfigError, ConfigWarning, check_run, defaults, load_config, validate
+from rail_mem_sim.model.params import (MAX_STEPS, SCHEMA, ConfigError, ConfigWarning, check_run, defaults,
+                                      load_config, run_steps, validate)
 from rail_mem_sim.model.solver import TrackVehicleModel
 from rail_mem_sim.nodes import standard_topics
 from rail_mem_sim.nodes.pacing import StepPacer
@@ -158,17 +159,18 @@ class SimNode(Node):
 
     @contextlib.contextmanager
     def _config_warnings_logged(self, log: bool = True) -> Iterator[None]:
-        """ConfigWarnings of the block go to the node's logger (each once), not to stderr in
-        Python's warning format; ``log=False`` drops them (a candidate that is not applied)."""
+        """ConfigWarnings of the block go to the node's logger (each once per configuration),
+        not to stderr in Python's warning format; ``log=False`` drops them (a candidate that is
+        not applied)."""
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter('always', ConfigWarning)
             yield
-        seen = set()
+        said = self.__dict__.setdefault('_config_warnings_said', set())
         for w in caught:
             if not issubclass(w.category, ConfigWarning):
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-            elif log and str(w.message) not in seen:
-                seen.add(str(w.message))
+            elif log and str(w.message) not in said:
+                said.add(str(w.message))
                 self.get_logger().warning(f'configuration: {w.message}')
 
     def _make_interfaces(self) -> None:
@@ -231,6 +233,7 @@ class SimNode(Node):
                 self.pacer.restart(time.monotonic(), self.model.steps)
         if not changes:
             return
+        self._config_warnings_said = set()     # a new configuration: its warnings are news
         with self._config_warnings_logged():
             self.config = validate({**self.config, **changes})
         applied, pending = [], []
@@ -571,9 +574,18 @@ class SimNode(Node):
 
 
 def _check_finite_run(config: dict[str, Any]) -> None:
-    """The study's checks of a whole run, for a finite one (an endless run has no end to check)."""
-    if config['solver.distance'] > 0.0:
+    """The study's checks of a whole run, for a finite one (an endless run has no end to check):
+    too many steps is refused; a run that ends before its analysis window is only said (as a
+    ConfigWarning): it simulates well, it is its recording that the analysis cannot class."""
+    if config['solver.distance'] == 0.0:
+        return
+    try:
         check_run(config)
+    except ConfigError as err:
+        if run_steps(config) > MAX_STEPS:
+            raise
+        warnings.warn(f'{err}; the run goes ahead, but a recording of it cannot be analysed as a case',
+                      ConfigWarning, stacklevel=2)
 
 
 def _other_publishers(node: Node, topic: str) -> list[str]:
