@@ -198,6 +198,40 @@ def test_half_car_wheels_crossing_a_transition():
     assert model.episode_counts == [0, 0, 0, 0]
 
 
+#: A lone wheel with a half-car wheel's share of the vehicle: a quarter of the body, half a
+#: bogie, one wheelset, half the secondary suspension of a bogie (W = 68.67 kN, as each wheel).
+QUARTER_CAR = {'vehicle.car_body_mass': 5000.0, 'vehicle.bogie_mass': 800.0,
+               'vehicle.wheelset_mass': 1200.0, 'vehicle.secondary_stiffness': 2.0e5,
+               'vehicle.secondary_damping': 2.5e4, 'vehicle.primary_stiffness': 1.0e6,
+               'vehicle.primary_damping': 1.0e4}
+
+
+@pytest.mark.parametrize('amplitude, lead, trail, episodes', [
+    (0.0, 0.153, 0.371, [0, 0, 0, 0]), (3e-4, 0.261, 0.384, [1, 0, 1, 0])])
+def test_trailing_wheel_force_differs_from_a_lone_wheels(amplitude, lead, trail, episodes):
+    # The half car and a lone wheel of the same share (QUARTER_CAR) cross an n = 8 transition,
+    # forces against each wheel's own x - x0 from 5 m before it. Smooth track: the lone wheel
+    # peaks at 1.84 W and falls to 0.12 W; the leading wheels differ from it by at most 15 %
+    # of W, the trailing ones by 37 % (peak 1.50 W, minimum 0.45 W): they ride on rail their
+    # lead has set moving (and on a pitching bogie). With a 0.3 mm sine the lone wheel and the
+    # leading wheels lose contact once, the trailing ones never (minimum 0.33 W).
+    case = {'irregularity.amplitude': amplitude, 'transition.stiffness_ratio': 8.0,
+            'transition.position': 40.0, 'solver.distance': 70.0}
+    car = _model(**case, **HALF_CAR)
+    batch = car.advance(10**6)
+    lone_model = _model(**case, **QUARTER_CAR)
+    lone = lone_model.advance(10**6)
+    w = car.static_loads[0]
+    assert lone_model.static_load == pytest.approx(w, rel=1e-12)
+    x = lone.position
+    for wheel, bound in ((0, lead), (1, trail), (2, lead), (3, trail)):
+        force = np.interp(x, batch.position + car.wheel_offsets[wheel],
+                          batch.wheel_contact_force[:, wheel], left=np.nan, right=np.nan)
+        seen = ~np.isnan(force) & (x > 35.0)
+        assert np.abs(force - lone.contact_force)[seen].max() / w == pytest.approx(bound, abs=0.005)
+    assert car.episode_counts == episodes and lone_model.episode_count == max(episodes)
+
+
 def test_single_wheel_mesh_is_the_papers():
     cfg = validate({})
     nodes, index = layout.mesh_nodes(cfg)
