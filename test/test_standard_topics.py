@@ -141,3 +141,31 @@ def test_diagnostics_warn_when_behind_and_say_paused(listener):
         assert status.level == DiagnosticStatus.OK and values['paused'] == 'True' and values['state'] == 'paused'
     finally:
         assert stop(process) == 0
+
+
+def test_a_vehicle_of_several_wheels_has_a_wrench_topic_per_wheel(listener):
+    process = start_node('sim_node', params={'vehicle.model': 'half_car', 'irregularity.amplitude': 5e-5})
+    try:
+        listener.wait_for(lambda: listener.messages['contact/state'], 30.0, 'sim_node to come up')
+        count = listener.messages['contact/state'][-1].wheel_count
+        assert count > 1
+        wrenches = defaultdict(list)
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        for i in range(count):
+            listener.create_subscription(WrenchStamped, f'contact/wheel{i}/wrench', wrenches[i].append, qos)
+        listener.wait_for(lambda: all(len(wrenches[i]) > 20 for i in range(count)), 15.0, 'wrenches of every wheel')
+        listener.spin_for(0.5)
+        contacts = {_stamp(m): m for m in listener.messages['contact/state']}
+        for i in range(count):
+            matched = [(w, contacts[_stamp(w)]) for w in wrenches[i] if _stamp(w) in contacts]
+            assert len(matched) > 10, f'wheel {i}: {len(matched)} matched'
+            for wrench, contact in matched:
+                # Step-major per-wheel arrays: the last step's entry of wheel i.
+                last = (len(contact.time) - 1) * contact.wheel_count + i
+                assert wrench.wrench.force.z == contact.wheel_contact_force[last]
+        array = listener.messages['sim/markers'][-1]
+        wheels = sorted((m for m in array.markers if m.ns == 'wheels'), key=lambda m: m.id)
+        offsets = listener.messages['contact/state'][-1].wheel_offsets
+        assert [m.pose.position.x for m in wheels] == pytest.approx(list(offsets))
+    finally:
+        assert stop(process) == 0
