@@ -2,7 +2,6 @@
 geometry_msgs/WrenchStamped, visualization_msgs/MarkerArray and /diagnostics."""
 from __future__ import annotations
 
-import time
 from collections import defaultdict
 
 import pytest
@@ -11,45 +10,25 @@ rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
-from rclpy.node import Node  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from ros_harness import start_node, stop  # noqa: E402
+from ros_harness import Probe, start_node, stop  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 from rail_mem_sim.nodes.standard_topics import DEFLECTION_SCALE  # noqa: E402
-from rail_mem_sim_msgs.msg import ContactState, RailDeflection, SimStatus  # noqa: E402
 
-TOPICS = {'contact/wrench': WrenchStamped, 'sim/markers': MarkerArray, '/diagnostics': DiagnosticArray,
-          'contact/state': ContactState, 'rail/deflection': RailDeflection, 'sim/status': SimStatus}
+STANDARD = {'contact/wrench': WrenchStamped, 'sim/markers': MarkerArray, '/diagnostics': DiagnosticArray}
+TOPICS = ('contact/state', 'rail/deflection', 'sim/status', *STANDARD)
 
 
-class Listener(Node):
+class Listener(Probe):
+    """The harness's probe, also recording the standard-type topics."""
+
     def __init__(self) -> None:
-        super().__init__('standard_topics_probe')
-        self.messages = defaultdict(list)
-        self.arrivals = defaultdict(list)
+        super().__init__('standard_topics_probe', topics=TOPICS[:3])
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        for topic, cls in TOPICS.items():
+        for topic, cls in STANDARD.items():
             self.create_subscription(cls, topic, self._recorder(topic), qos)
-        self.pause_client = self.create_client(SetBool, 'sim/pause')
-
-    def _recorder(self, topic):
-        def record(msg):
-            self.messages[topic].append(msg)
-            self.arrivals[topic].append(time.monotonic())
-        return record
-
-    def spin_for(self, seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            rclpy.spin_once(self, timeout_sec=0.01)
-
-    def wait_for(self, predicate, timeout: float, what: str) -> None:
-        end = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < end, f'timed out after {timeout} s waiting for {what}'
-            rclpy.spin_once(self, timeout_sec=0.02)
 
 
 @pytest.fixture
