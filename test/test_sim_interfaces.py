@@ -11,6 +11,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
 
+from action_msgs.msg import GoalStatus  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
@@ -216,3 +217,17 @@ def test_stop_resets_and_holds_until_played(sim):
     assert a.set_state(PLAYING).result == Result.RESULT_OK
     spin(executor, 0.5)
     assert a.get_state() == PLAYING and status[-1].step_count > 0
+
+
+def test_a_cancelled_goal_stops_stepping_and_stays_paused(sim):
+    a, status, executor = paused(sim)
+    before = status[-1].step_count
+    goal = a.wait(a.action.send_goal_async(SimulateSteps.Goal(steps=200_000)), 'goal')
+    spin(executor, 0.3)
+    assert a.wait(goal.cancel_goal_async(), 'cancel').goals_canceling
+    outcome = a.wait(goal.get_result_async(), 'simulate_steps result')
+    assert outcome.status == GoalStatus.STATUS_CANCELED
+    spin(executor, 0.3)
+    stepped = status[-1].step_count - before
+    assert 0 < stepped < 200_000 and f'after {stepped} of' in outcome.result.result.error_message
+    assert a.get_state() == PAUSED
