@@ -3,7 +3,9 @@
 The schema (:mod:`rail_mem_sim.model.params`) is the one source of truth: names, units,
 defaults, ranges and descriptions of the ROS parameters all come from it. A list-valued key
 (``track.segments``) is a string parameter holding its YAML flow list, e.g.
-``"[{start_m: 40, stiffness_ratio: 8}]"``; the schema reads that text as the list.
+``"[{start_m: 40, stiffness_ratio: 8}]"``; the schema reads that text as the list. On the
+command line the inner quotes keep it a string: ``-p 'track.segments:="[{start_m: 40,
+stiffness_ratio: 8}]"'``; in a params file ``track.segments: "[{start_m: 40, ...}]"``.
 """
 from __future__ import annotations
 
