@@ -52,3 +52,17 @@ def test_the_wheel_table_lists_every_wheel_and_json_carries_them():
     text = tables.to_markdown_wheels(cells, 'stiffness_ratio')
     assert '0 (2.00) · 1 (1.00)' in text and 'w2 at r = -2.5 m' in text
     assert tables.to_json(cells)['cells'][0]['wheels'][1]['jump_class'] == '1'
+
+
+def test_a_half_car_run_reports_four_wheels_and_plots_their_forces(tmp_path):
+    from rail_mem_sim.report import figures
+    from rail_mem_sim.study.runner import simulate
+    config = load_config(overrides=['vehicle.model=half_car', 'transition.position=12',
+                                    'transition.stiffness_ratio=8', 'solver.distance=40'])
+    record, _ = simulate(config, ('position', 'wheel_contact_force'))
+    wheels = record.summary['wheels']
+    assert [w['offset_m'] for w in wheels] == [0.0, -2.5, -17.5, -20.0]
+    assert record.summary['daf'] == max(w['daf'] for w in wheels)
+    assert record.arrays['wheel_contact_force'].shape == (record.summary['steps'], 4)
+    path = figures.plot_wheel_forces([record], config['irregularity.amplitude'], tmp_path / 'w.png')
+    assert path.stat().st_size > 10_000

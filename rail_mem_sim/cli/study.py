@@ -148,11 +148,14 @@ def run_table(table: str, change: BaseChange, jobs: int,
 def cmd_table(args: argparse.Namespace) -> int:
     _output_path(args.json)
     change = BaseChange.checked(args.config, args.set, (args.command,))
-    cells, _, wall = run_table(args.command, change, args.jobs)
+    fields = ("position", "wheel_contact_force") if args.wheel_plots else ()
+    cells, records, wall = run_table(args.command, change, args.jobs, fields)
     column = "speed_m_s" if args.command == "table3" else "stiffness_ratio"
     print(tables.to_markdown(cells, column))
     if tables.wheel_count(cells) > 1:
         print("\n" + tables.to_markdown_wheels(cells, column))
+    if args.wheel_plots:
+        _write_wheel_plots(Path(args.wheel_plots), records)
     print(f"{args.command}: {len(cells)} cases on {args.jobs} process(es) in {wall:.1f} s",
           file=sys.stderr)
     if args.json:
@@ -161,6 +164,14 @@ def cmd_table(args: argparse.Namespace) -> int:
         document["jobs"] = args.jobs
         Path(args.json).write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
     return 0
+
+
+def _write_wheel_plots(out: Path, records: Sequence[RunRecord]) -> None:
+    from rail_mem_sim.report import figures  # matplotlib only when plots are asked for
+    out.mkdir(parents=True, exist_ok=True)
+    for amplitude in sorted({r.case["amplitude_m"] for r in records}):
+        print(figures.plot_wheel_forces(records, amplitude, out / f"wheel_forces_a{amplitude * 1e3:g}mm.png"),
+              file=sys.stderr)
 
 
 # --------------------------------------------------------------------------- command line
@@ -211,6 +222,8 @@ def build_parser() -> argparse.ArgumentParser:
                            + GRID_NOTE % name)
         _add_config_options(p)
         _add_jobs_option(p)
+        p.add_argument("--wheel-plots", metavar="DIR",
+                       help="write the contact force of each wheel against x - x0, one PNG per amplitude")
         p.add_argument("--json", metavar="FILE",
                        help='write {"cells": [...], "matches": k, "total": m}')
         p.set_defaults(func=cmd_table)

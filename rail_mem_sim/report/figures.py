@@ -147,3 +147,28 @@ def plot_force_near_transition(runs: Sequence[RunRecord], amplitude: float,
     ax.axvline(0.0, color="k", lw=0.8, ls=":", label="transition x0")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     return _save(fig, path)
+
+
+def plot_wheel_forces(runs: Sequence[RunRecord], amplitude: float, path: Path) -> Path:
+    """Contact force of each wheel (/ its static load) against its own x - x0, one panel per
+    stiffness ratio n, for the runs of one amplitude (needs ``wheel_contact_force`` arrays)."""
+    chosen = sorted((r for r in runs if np.isclose(r.case["amplitude_m"], amplitude)),
+                    key=lambda r: r.case["stiffness_ratio"])
+    fig, axes = plt.subplots(len(chosen), 1, figsize=(9.0, 2.4 * len(chosen) + 0.8),
+                             constrained_layout=True, squeeze=False, sharex=True)
+    fig.suptitle(f"Contact force of each wheel near the transition, a = {amplitude * 1e3:g} mm")
+    lo, hi = TRANSITION_WINDOW
+    for ax, run in zip(axes[:, 0], chosen):
+        forces = run.arrays["wheel_contact_force"]
+        for i, wheel in enumerate(run.summary["wheels"]):
+            rel = run.arrays["position"] + wheel["offset_m"] - run.config["transition.position"]
+            keep = (rel >= lo) & (rel <= hi)
+            ax.plot(rel[keep], forces[keep, i] / wheel["static_load_N"], lw=0.8,
+                    label=f"wheel {i + 1} (r = {wheel['offset_m']:g} m, class {wheel['jump_class']})")
+        ax.axvline(0.0, color="k", lw=0.8, ls=":")
+        ax.set_title(f"n = {run.case['stiffness_ratio']:g}", fontsize="medium")
+        ax.set_ylabel("force / W_i")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="x-small")
+    axes[-1, 0].set_xlabel("x − x0 of each wheel (m)")
+    return _save(fig, path)

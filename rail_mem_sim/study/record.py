@@ -62,13 +62,19 @@ def summarize_wheels(config: Mapping[str, Any], arrays: Mapping[str, np.ndarray]
     summary = dict(per_wheel[0])
     if len(per_wheel) > 1:
         worst = max(per_wheel, key=lambda s: _class_rank(s['jump_class']))
-        summary.update(daf=max(s['daf'] for s in per_wheel), jump_class=worst['jump_class'],
+        summary.update(daf=_extreme(max, per_wheel, 'daf'), jump_class=worst['jump_class'],
                        jump_count=sum(s['jump_count'] for s in per_wheel),
-                       max_contact_force_N=max(s['max_contact_force_N'] for s in per_wheel),
-                       min_contact_force_N=min(s['min_contact_force_N'] for s in per_wheel))
+                       max_contact_force_N=_extreme(max, per_wheel, 'max_contact_force_N'),
+                       min_contact_force_N=_extreme(min, per_wheel, 'min_contact_force_N'))
     summary['wheels'] = [{'offset_m': float(r), **{k: s[k] for k in WHEEL_KEYS[1:]}}
                          for r, s in zip(offsets, per_wheel)]
     return summary
+
+
+def _extreme(pick, summaries: Sequence[Mapping[str, Any]], key: str) -> float:
+    """``pick`` (max or min) of ``key`` over the wheels that reached the window (NaN if none)."""
+    values = [s[key] for s in summaries if not math.isnan(s[key])]
+    return pick(values) if values else math.nan
 
 
 def _class_rank(jump_class: str) -> float:
