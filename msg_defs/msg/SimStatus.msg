@@ -9,7 +9,7 @@ std_msgs/Header header          # stamp: simulation time
 uint32 run_id
 float64 sim_time                # [s] simulation time since the start of the run
 float64 distance                # [m] distance travelled by the contact point
-float64 target_distance         # [m] solver.distance at which the run ends
+float64 target_distance         # [m] solver.distance at which the run ends; 0: endless (never finished)
 uint64 step_count               # Newmark steps taken in this run
 float64 real_time_factor        # achieved (simulated seconds per wall-clock second, last second)
 float64 requested_real_time_factor  # 0 means as fast as possible
