@@ -190,8 +190,7 @@ def test_shipped_sweep_files_expand():
     assert {f.name for f in files} >= {'transition_amplitude.yaml', 'monte_carlo_seeds.yaml'}
     for path in files:
         spec = sweep.load_spec(path)
-        if not set(spec.axes) | set(spec.base) <= set(SCHEMA):
-            continue  # keys another change adds (irregularity.seed): checked once they exist
+        assert set(spec.axes) | set(spec.base) <= set(SCHEMA), path.name
         cases = sweep.expand(spec)
         assert cases and len({c.key for c in cases}) == len(cases)
     issue = sweep.expand(sweep.load_spec(folder / 'transition_amplitude.yaml'))
