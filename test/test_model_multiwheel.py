@@ -233,7 +233,7 @@ def test_trailing_wheel_force_differs_from_a_lone_wheels(amplitude, lead, trail,
 
 
 def test_single_wheel_mesh_is_the_papers():
-    cfg = validate({})
+    cfg = layout.resolved(validate({}))
     nodes, index = layout.mesh_nodes(cfg)
     assert (cfg['mesh.length'], cfg['mesh.elements']) == (60.0, 600)
     np.testing.assert_array_equal(nodes, -0.5 * 60.0 + 0.1 * np.arange(601))
@@ -244,7 +244,7 @@ def test_single_wheel_mesh_is_the_papers():
     (HALF_CAR, 1, 80.0), ({**HALF_CAR, 'train.cars': 3}, 3, 130.0),
     ({'vehicle.model': 'moving_force', 'vehicle.axle_layout': 'car'}, 1, 80.0)])
 def test_automatic_mesh_reaches_30_m_beyond_the_outer_wheels(overrides, cars, length):
-    cfg = validate(overrides)
+    cfg = layout.resolved(validate(overrides))
     nodes, index = layout.mesh_nodes(cfg)
     assert (cfg['mesh.length'], cfg['mesh.elements']) == (length, int(length * 10))
     np.testing.assert_allclose(nodes[index], layout.wheel_offsets(cfg), atol=1e-9)
@@ -269,6 +269,20 @@ def test_bad_vehicle_layouts_are_refused_naming_the_value(overrides, words):
         validate({**HALF_CAR, **overrides})
     for word in words:
         assert word in str(err.value)
+
+
+def test_validated_mesh_stays_automatic_so_another_vehicle_resizes_it():
+    # A validated default (one wheel, 60 m when sized) validated again with a half car or a
+    # 3-car train: the mesh follows the vehicle (a study's --set vehicle.model=half_car on the
+    # default file); an explicit 60 m is still refused for the half car.
+    cfg = validate({})
+    assert (cfg['mesh.length'], cfg['mesh.elements']) == (0.0, 0)
+    for extra, length in (({}, 80.0), ({'train.cars': 3}, 130.0)):
+        again = layout.resolved(validate({**cfg, **HALF_CAR, **extra}))
+        assert again['mesh.length'] == pytest.approx(length)
+        assert _model(**{**cfg, **HALF_CAR, **extra}).rail.length == pytest.approx(length)
+    with pytest.raises(ConfigError, match='mesh.length=60'):
+        validate({**cfg, **HALF_CAR, 'mesh.length': 60.0, 'mesh.elements': 600})
 
 
 def test_train_of_sprung_masses_is_refused():

@@ -18,7 +18,7 @@ from scipy.linalg import solve_banded
 from . import banded, kernel
 from .foundation import FoundationProfile, phase
 from .hermite import COEF, element_integrals
-from .layout import mesh_nodes
+from .layout import mesh_nodes, resolved
 from .newmark import NewmarkConstants
 
 
@@ -50,6 +50,7 @@ class MovingElementRail:
     """
 
     def __init__(self, cfg: dict, newmark: NewmarkConstants, contact_dofs=None):
+        cfg = resolved(cfg)                       # mesh.length/elements 0: sized from the vehicle
         self.elements = cfg["mesh.elements"]
         self.length = cfg["mesh.length"]
         self.element_length = self.length / self.elements

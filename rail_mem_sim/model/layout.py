@@ -96,9 +96,17 @@ def required_margin(cfg: Mapping[str, Any]) -> float:
     return decay if len(wheel_offsets(cfg)) == 1 else max(MIN_MARGIN, decay)
 
 
+def resolved(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of ``cfg`` with the automatic mesh sized (:func:`resolve_mesh`). A validated
+    configuration keeps ``mesh.length = 0`` / ``mesh.elements = 0``, so that the mesh follows
+    the vehicle when a configuration is validated again with another vehicle; the model and
+    the checks work on this copy."""
+    return resolve_mesh(dict(cfg))
+
+
 def resolve_mesh(cfg: dict[str, Any]) -> dict[str, Any]:
-    """``cfg`` with ``mesh.length = 0`` / ``mesh.elements = 0`` replaced by the automatic
-    values (see the module docstring); other values unchanged."""
+    """``cfg`` with ``mesh.length = 0`` / ``mesh.elements = 0`` replaced in place by the
+    automatic values (see the module docstring); other values unchanged."""
     if cfg['mesh.length'] == 0.0 and cfg['mesh.elements'] == 0:
         # whole elements of ELEMENT_LENGTH, so that a wheel between nodes is named as such
         elements = math.ceil(round((vehicle_span(cfg) + 2.0 * MARGIN) / ELEMENT_LENGTH, 6))

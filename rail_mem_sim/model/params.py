@@ -640,9 +640,8 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     cfg = defaults()
     for key, value in config.items():
         cfg[key] = _check_value(SCHEMA[key], value)
-    from .layout import resolve_mesh   # mesh.length/elements 0: sized from the vehicle
-    resolve_mesh(cfg)
-    _check_cross(cfg)
+    from .layout import resolved   # mesh.length/elements 0 stay automatic: checked as sized
+    _check_cross(resolved(cfg))
     return cfg
 
 
