@@ -296,7 +296,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"{PROG}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
+        resume = ": rerun the same command to resume" if args.command == "sweep" else ""
+        print(f"{PROG}: interrupted{resume}", file=sys.stderr)
         return 130
     return 2
 
