@@ -7,6 +7,7 @@ decodes from the WebSocket equals what ROS delivers.
 from __future__ import annotations
 
 import json
+import math
 import socket
 import struct
 import time
@@ -46,7 +47,7 @@ def live(tmp_path):
     node = Node('foxglove_test_probe')
     try:
         wait_for_log(log, 'serving /contact/state', 30.0)
-        yield port, node
+        yield port, node, log
     finally:
         node.destroy_node()
         rclpy.shutdown()
@@ -67,7 +68,7 @@ def _advertised(ws, topics: set[str], timeout: float) -> dict[str, dict]:
 
 
 def test_websocket_client_decodes_the_contact_state_ros_delivers(live):
-    port, node = live
+    port, node, log = live
     ros: dict[tuple[int, int], ContactState] = {}
     node.create_subscription(ContactState, 'contact/state', lambda m: ros.setdefault((m.run_id, m.first_step), m),
                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
@@ -81,8 +82,16 @@ def test_websocket_client_decodes_the_contact_state_ros_delivers(live):
         assert channels['/contact/wrench']['schemaName'] == 'geometry_msgs/msg/WrenchStamped'
         ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [{'id': 7, 'channelId': contact['id']}]}))
         received = {}
-        end = time.monotonic() + 3.0
+        # The bridge forwards once its DDS subscription has matched sim_node's publisher, which
+        # on a busy machine can take a discovery round (seconds): from the first message on,
+        # the comparison window.
+        first_by = time.monotonic() + 15.0
+        end = math.inf
         while time.monotonic() < end:
+            if not received:
+                assert time.monotonic() < first_by, f'nothing forwarded within 15 s:\n{log.read_text()}'
+            elif end == math.inf:
+                end = time.monotonic() + 3.0
             for _ in range(10):          # keep up with 100 messages/s on the ROS side too
                 rclpy.spin_once(node, timeout_sec=0.0)
             try:
@@ -98,7 +107,8 @@ def test_websocket_client_decodes_the_contact_state_ros_delivers(live):
     while time.monotonic() < end:       # the ROS side's queued messages
         rclpy.spin_once(node, timeout_sec=0.02)
     both = sorted(set(received) & set(ros))
-    assert len(both) > 20, f'{len(received)} over the WebSocket, {len(ros)} over ROS, {len(both)} in both'
+    assert len(both) > 20, (f'{len(received)} over the WebSocket, {len(ros)} over ROS, {len(both)} in both; '
+                            f'bridge log:\n{log.read_text()}')
     for key in both:
         ws_msg, ros_msg = received[key], ros[key]
         assert (ws_msg.header.stamp.sec, ws_msg.header.stamp.nanosec) == (
