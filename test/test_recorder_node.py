@@ -21,6 +21,7 @@ pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)
 from mcap_ros2.reader import read_ros2_messages  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 
+from rail_mem_sim import contract  # noqa: E402
 from rail_mem_sim.cli import analyze as analysis  # noqa: E402
 from rail_mem_sim.study.recorded import analyze_bag  # noqa: E402
 from rail_mem_sim.nodes import MATCHED_ALL  # noqa: E402
@@ -163,7 +164,13 @@ def test_sigkill_mid_run_leaves_a_bag_recover_repairs_up_to_the_last_flush(tmp_p
     wait_ready(recorder)
     publisher = spawn([sys.executable, str(HERE / 'bag_publisher.py'), '3000', '500'],
                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    time.sleep(3.0)                   # mid-run: the publisher needs about 6.5 s
+    # mid-run: the publisher starts once it has matched the recorder (seconds on a busy
+    # machine), then needs about 6 s; kill 2 s after the recorder matched its contact/state
+    deadline = time.monotonic() + 30.0
+    while 'matched a publisher on /contact/state' not in recorder_log(recorder):
+        assert time.monotonic() < deadline, recorder_log(recorder)
+        time.sleep(0.05)
+    time.sleep(2.0)
     killed_at = time.time_ns()
     recorder.send_signal(signal.SIGKILL)
     recorder.communicate(timeout=10)
@@ -256,8 +263,9 @@ def test_sim_node_as_fast_as_possible_loses_nothing(tmp_path):
     first, _ = counts_anyreader(bag)
     second, _ = counts_mcap(bag)
     assert first == second
-    for topic, count in published.items():
-        if topic != '/sim/status':
+    recorded = {'/' + t.name.lstrip('/') for t in contract.RECORDED_TOPICS}
+    for topic, count in published.items():   # the standard-type topics are not recorded by default
+        if topic != '/sim/status' and topic in recorded:
             assert first.get(topic) == count, (topic, first, published)
     with AnyReader([bag]) as reader:
         status = [c for c in reader.connections if c.topic == '/sim/status']
