@@ -157,6 +157,12 @@ def test_reset_returns_to_the_steady_state(sim):
     now = status[-1]
     assert now.run_id == run + 1 and now.step_count == 0 and now.sim_time == 0.0 and now.distance == 0.0
     assert a.get_state() == PAUSED          # a reset keeps play or pause
+    # The steady state: the moving-frame static solution under W, so the first step's contact
+    # force is W to round-off (the 0.05 mm irregularity ramps in; after one step it adds < 1e-5 W).
+    assert a.step(1).result == Result.RESULT_OK
+    spin(executor, 0.3)
+    first = next(m for m in sim[3] if m.run_id == run + 1 and m.first_step == 0)
+    assert first.contact_force[0] == pytest.approx(first.static_load, rel=1e-5)
 
 
 def test_unsupported_requests_answer_with_the_standard_results(sim):
