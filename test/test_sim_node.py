@@ -255,7 +255,8 @@ def test_parameters_carry_units_ranges_and_read_only_flags(probe, running_sim):
     assert '[m/s]' in speed.description and 'at once' in speed.description
     assert speed.floating_point_range[0].from_value == 0.0 and not speed.read_only
     assert amplitude.floating_point_range[0].to_value == 0.05
-    assert elements.read_only and elements.integer_range[0].from_value == 4
+    # 0 = sized from the vehicle (automatic mesh); explicit counts below 4 are refused by validation
+    assert elements.read_only and elements.integer_range[0].from_value == 0 and 'automatic' in elements.description
     assert dt.read_only and '[s]' in dt.description
     refused = probe.set_remote(solver__dt=0.001)[0]
     assert not refused.successful and 'read-only' in refused.reason.lower()
