@@ -13,11 +13,17 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rail_mem_sim_msgs</exec_depend>
+  <exec_depend>simulation_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- rosbags, mcap and mcap-ros2-support are not in rosdep: pip install them (see README) -->
+  <!-- rosbags, mcap, mcap-ros2-support, numba, foxglove-sdk, dask, distributed and pyarrow are
+       not in rosdep (or not at the pinned versions): pip install them (see README) -->
 
   <test_depend>python3-pytest</test_depend>
 

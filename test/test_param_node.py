@@ -87,6 +87,15 @@ def test_a_step_beyond_the_end_of_the_run_is_reported_not_applied(probe, tmp_pat
     assert '1 of 2 steps not applied' in stderr
 
 
+def test_waiting_for_the_end_of_an_endless_run_is_refused_at_once(probe, tmp_path):
+    # sim_node runs an endless track by default: a schedule that waits for the end would hang.
+    schedule = tmp_path / 'endless.yaml'
+    schedule.write_text('steps:\n  - at_distance: 1.0\n    set: {vehicle.speed: 80.0}\n')
+    code, stderr = _schedule_against_sim(probe, str(schedule), {}, 30.0)
+    assert code == 2, stderr
+    assert 'endless (solver.distance = 0) and never finishes' in stderr, stderr
+
+
 def test_schedule_values_are_sent_with_the_schema_type():
     # A plain node with a statically typed double, as rclpy declares it: 70 must arrive as 70.0.
     rclpy.init()

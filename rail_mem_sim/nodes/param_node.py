@@ -114,6 +114,10 @@ class ParamNode(Node):
             status = self.status
             if status.run_id == run_id and status.last_error:
                 raise ScheduleError(f'run {run_id} failed in sim_node: {status.last_error}', EXIT_REFUSED)
+            if status.run_id == run_id and status.target_distance == 0.0:
+                raise ScheduleError(f'run {run_id} is endless (solver.distance = 0) and never finishes: '
+                                    'give the schedule a solver.distance > 0 m (initial or set), or '
+                                    'until_finished: false', EXIT_REFUSED)
             return status.run_id == run_id and status.finished
         self._spin_until(done, self.run_timeout_s, f'run {run_id} to finish', EXIT_TIMEOUT)
         return self.status
