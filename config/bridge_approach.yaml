@@ -1,4 +1,4 @@
-# Bridge approach (MODEL.md section 10): soft embankment -> 10 m of stiff bridge deck (n = 8)
+# Bridge approach (docs/THEORY.md §11): soft embankment -> 10 m of stiff bridge deck (n = 8)
 # -> soft embankment. A project example: round values chosen to show a soft-stiff-soft
 # profile, not a measured bridge. Unlisted keys keep the defaults of default.yaml (the
 # paper's sine irregularity, 90 m/s).

@@ -1,4 +1,4 @@
-# Ramped transition (MODEL.md section 10): the stiffness rises to n = 8 in five steps of 2 m
+# Ramped transition (docs/THEORY.md §11): the stiffness rises to n = 8 in five steps of 2 m
 # instead of one jump, as a transition zone of graded sub-base does. A project example: the
 # steps are round values, not a design from a standard. Unlisted keys keep the defaults of
 # default.yaml (the paper's sine irregularity, 90 m/s).

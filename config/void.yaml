@@ -1,4 +1,4 @@
-# A void (hanging sleepers, MODEL.md section 10): 2 m of track whose support has dropped to
+# A void (hanging sleepers, docs/THEORY.md §11): 2 m of track whose support has dropped to
 # n = 0.2 of the foundation stiffness. A project example: round values, not a measured void.
 # The softest part sets the critical speed (340 m/s here) and the mesh's decay length.
 # Unlisted keys keep the defaults of default.yaml (the paper's sine irregularity, 90 m/s).

@@ -22,7 +22,7 @@ def _model(**overrides):
 
 def _fourier_steady_state(r, speed, zeta, xi_max=50.0, points=50001):
     """Damped steady deflection per newton (m/N) at ``r`` (array) of a load at r = 0 moving at
-    ``speed`` (MODEL.md section 8): (1/pi) int_0^xi_max Re[e^{i xi r} / (EI xi^4 - m v^2 xi^2
+    ``speed`` (docs/THEORY.md §8): (1/pi) int_0^xi_max Re[e^{i xi r} / (EI xi^4 - m v^2 xi^2
     - i c v xi + k)] dxi by Simpson's rule on a fine grid (dxi = 1e-3 rad/m: > 150 points per
     period of e^{i xi r} for |r| <= 40 m). The integrand decays as xi^-4: the tail beyond 50
     rad/m is < 1/(3 EI 50^3) = 4e-13 m/N, 1e-5 of the peak. Checked below against the static

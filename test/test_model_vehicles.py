@@ -11,7 +11,7 @@ from rail_mem_sim.model.vehicle import half_car, half_car_static_loads
 
 G = 9.81
 HALF_CAR = {'vehicle.model': 'half_car'}
-WEIGHT = (20000.0 + 2 * 1600.0 + 4 * 1200.0) * G     # MODEL.md section 9 defaults
+WEIGHT = (20000.0 + 2 * 1600.0 + 4 * 1200.0) * G     # the half car defaults (docs/THEORY.md §10, §11)
 
 
 def _newmark():

@@ -1,4 +1,4 @@
-"""Where the wheels sit in the moving frame, and the mesh sized from them (MODEL.md section 9).
+"""Where the wheels sit in the moving frame, and the mesh sized from them (docs/THEORY.md §11).
 
 The leading wheel is at ``r = 0``; every other wheel at ``r_i = -(its distance behind the
 leading wheel)`` (``r_i <= 0``, leading first): for a half car ``0, -2 l_w, -2 l_c, -2 l_c - 2
@@ -24,8 +24,8 @@ from .params import ConfigError
 ELEMENT_LENGTH = 0.1
 #: Mesh beyond the outer wheels of the automatic mesh (m): the paper's 30 m on each side.
 MARGIN = 30.0
-#: Least mesh beyond the outer wheels of a vehicle with several wheels (m). MODEL.md section 9
-#: asks for 20 m or more and convergence shown: a half car on a rough n = 8 transition gives
+#: Least mesh beyond the outer wheels of a vehicle with several wheels (m): at least 20 m,
+#: and more where convergence demands it: a half car on a rough n = 8 transition gives
 #: peak-force differences against a 60 m margin of 0.89 % at 20 m, 0.51 % at 25 m, 0.28 % at
 #: 30 m and 0.14 % at 40 m (of the peak; waves reflected at the clamped ends, not the static
 #: decay). 0.5 % needs 30 m, the automatic margin (test_model_multiwheel).

@@ -134,7 +134,7 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
        "Primary suspension stiffness (bogie - wheelset)", **_POS),
     _p("vehicle.primary_damping", "float", 5.0e3, "N s/m",
        "Primary suspension damping (bogie - wheelset)", **_NONNEG),
-    # Half car (MODEL.md section 9): the project's own set of typical magnitudes for a
+    # Half car (docs/THEORY.md §11, §10): the project's own set of typical magnitudes for a
     # high-speed passenger car on one rail, not any one published vehicle.
     _p("car.body_mass", "float", 20000.0, "kg",
        "Half car: car body mass M_c on one rail (project's typical magnitude)", **_POS),
@@ -201,7 +201,7 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
     _p("irregularity.ramp_length", "float", 3.0, "m",
        "Length x_c over which the irregularity (any kind) ramps in from zero; 0 switches the "
        "ramp off", maximum=1000.0, **_NONNEG),
-    # Issue 11 (MODEL.md section 11): random railhead profiles and a local dip.
+    # docs/THEORY.md §12: random railhead profiles and a local dip.
     _p("irregularity.kind", "str", "sine", "",
        "Railhead profile: the paper's sine (irregularity.amplitude, .wavelength), a random "
        "realisation of irregularity.spectrum, or none (a dip may be added to any)",
