@@ -42,30 +42,30 @@ from rail_mem_sim.model.foundation import FoundationProfile  # noqa: E402
 from rail_mem_sim.model.params import load_config, load_grid  # noqa: E402
 from rail_mem_sim.model.solver import TrackVehicleModel  # noqa: E402
 
-OLD_COMMIT = "5255a90"
+OLD_COMMIT = '5255a90'
 DT_US = 500.0
-UNIFORM = {"transition.stiffness_ratio": 1.0, "irregularity.amplitude": 0.0005,
-           "solver.distance": 1e4}
+UNIFORM = {'transition.stiffness_ratio': 1.0, 'irregularity.amplitude': 0.0005,
+           'solver.distance': 1e4}
 # x0 enters the mesh (30 m ahead of the wheel) after 1 m and leaves it after 61 m
-INSIDE = {"transition.stiffness_ratio": 8.0, "irregularity.amplitude": 0.0005,
-          "transition.position": 31.0, "solver.distance": 200.0}
+INSIDE = {'transition.stiffness_ratio': 8.0, 'irregularity.amplitude': 0.0005,
+          'transition.position': 31.0, 'solver.distance': 200.0}
 START_UP = ("from rail_mem_sim.model.params import load_config\n"
             "from rail_mem_sim.model.solver import TrackVehicleModel\n"
             "TrackVehicleModel(load_config(overrides={'transition.stiffness_ratio': 8.0}))"
             ".advance(10)\n")
 
 
-def import_old_model(workdir: Path, commit: str = OLD_COMMIT, package: str = "old_model"):
+def import_old_model(workdir: Path, commit: str = OLD_COMMIT, package: str = 'old_model'):
     """``rail_mem_sim/model`` of ``commit`` as the package ``package``: its
     ``(TrackVehicleModel, load_config)``."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "rail_mem_sim/model"],
+    archive = subprocess.run(['git', '-C', str(ROOT), 'archive', commit, 'rail_mem_sim/model'],
                              check=True, capture_output=True).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(workdir, filter="data")
-    (workdir / "rail_mem_sim" / "model").rename(workdir / package)
+        tar.extractall(workdir, filter='data')
+    (workdir / 'rail_mem_sim' / 'model').rename(workdir / package)
     sys.path.insert(0, str(workdir))
-    params = importlib.import_module(f"{package}.params")
-    solver = importlib.import_module(f"{package}.solver")
+    params = importlib.import_module(f'{package}.params')
+    solver = importlib.import_module(f'{package}.solver')
     return solver.TrackVehicleModel, params.load_config
 
 
@@ -96,7 +96,7 @@ def per_step_us(make, warm_up: int, steps: int, ramp_to: float | None = None, re
 def kernel_us(wheels: int, steps: int, repeats=3) -> tuple[float, float]:
     """The compiled kernel alone: ``wheels`` moving forces, change points at x = 25, 35 and
     45 m (n = 0.2, 8, 2), timed from travel 15 m, where all three are inside the mesh."""
-    cfg = load_config(overrides={"vehicle.model": "moving_force", "solver.distance": 1e4})
+    cfg = load_config(overrides={'vehicle.model': 'moving_force', 'solver.distance': 1e4})
     model = TrackVehicleModel(cfg)
     dofs = np.linspace(100, 1100, wheels).round().astype(int) // 2 * 2   # displacement DOFs
 
@@ -128,13 +128,13 @@ def start_up_seconds() -> tuple[float, float]:
         times = []
         for _ in range(2):
             t = time.perf_counter()
-            subprocess.run([sys.executable, "-c", START_UP], check=True, env=env, cwd=ROOT)
+            subprocess.run([sys.executable, '-c', START_UP], check=True, env=env, cwd=ROOT)
             times.append(time.perf_counter() - t)
     return times[0], times[1]
 
 
 def _us(timing: tuple[float, float]) -> str:
-    return f"{timing[0]:6.1f} ({timing[1]:5.1f})"
+    return f'{timing[0]:6.1f} ({timing[1]:5.1f})'
 
 
 def _run_case(cfg):
@@ -142,7 +142,7 @@ def _run_case(cfg):
 
 
 def grid_seconds(workers: int) -> float:
-    cases = [cfg for _, cfg in load_grid(ROOT / "config" / "table5.yaml").cases()]
+    cases = [cfg for _, cfg in load_grid(ROOT / 'config' / 'table5.yaml').cases()]
     t = time.perf_counter()
     with ProcessPoolExecutor(workers) as pool:
         list(pool.map(_run_case, cases))
@@ -151,25 +151,25 @@ def grid_seconds(workers: int) -> float:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer steps, no grid timing")
+    parser.add_argument('--quick', action='store_true', help='fewer steps, no grid timing')
     args = parser.parse_args(argv)
     steps = 300 if args.quick else 1300
     cold, cached = start_up_seconds()
-    print(f"start-up (model + 10 steps, fresh process): {cold:.1f} s with a cold numba cache "
-          f"(compile), {cached:.1f} s from the cache")
+    print(f'start-up (model + 10 steps, fresh process): {cold:.1f} s with a cold numba cache '
+          f'(compile), {cached:.1f} s from the cache')
     with tempfile.TemporaryDirectory() as workdir:
         old_model, old_config = import_old_model(Path(workdir))
-        cases = [("uniform, 90 m/s", UNIFORM, (20, steps, None), 20.0),
-                 ("transition n=8, x0 in mesh", INSIDE, (30, steps, None), 25.0),
-                 ("ramp 90->50, x0 in mesh", INSIDE, (30, steps, 50.0), 100.0)]
+        cases = [('uniform, 90 m/s', UNIFORM, (20, steps, None), 20.0),
+                 ('transition n=8, x0 in mesh', INSIDE, (30, steps, None), 25.0),
+                 ('ramp 90->50, x0 in mesh', INSIDE, (30, steps, 50.0), 100.0)]
         print(f"{'case':34s} {'us/step (cpu)':>14s} {'x real':>6s} {'old us (cpu)':>14s} "
               f"{'x real':>6s} {'speed-up':>8s}  target")
         ok = True
         for name, cfg, span, target in cases:
             new = per_step_us(lambda: TrackVehicleModel(load_config(overrides=cfg)), *span)
             old = per_step_us(lambda: old_model(old_config(overrides=cfg)), *span)
-            print(f"{name:34s} {_us(new)} {DT_US / new[0]:6.1f} {_us(old)} {DT_US / old[0]:6.1f} "
-                  f"{old[0] / new[0]:7.1f}x  <= {target:.0f} us")
+            print(f'{name:34s} {_us(new)} {DT_US / new[0]:6.1f} {_us(old)} {DT_US / old[0]:6.1f} '
+                  f'{old[0] / new[0]:7.1f}x  <= {target:.0f} us')
             ok &= new[0] <= target
     for wheels in (4, 12):
         new = kernel_us(wheels, min(steps, 800))
@@ -177,12 +177,12 @@ def main(argv=None) -> int:
               f"{'-':>14s} {'-':>6s} {'-':>8s}  (no old path: one wheel)")
     if not args.quick:
         t2, t1 = grid_seconds(2), grid_seconds(1)
-        print(f"Table 5 grid (20 runs): {t2:.2f} s on 2 processes, {t1:.2f} s on 1 "
-              f"({t1 / t2:.2f}x); target < 10 s")
+        print(f'Table 5 grid (20 runs): {t2:.2f} s on 2 processes, {t1:.2f} s on 1 '
+              f'({t1 / t2:.2f}x); target < 10 s')
         ok &= t2 < 10.0
-    print("all targets met" if ok else "some targets missed", file=sys.stderr)
+    print('all targets met' if ok else 'some targets missed', file=sys.stderr)
     return 0 if ok else 1
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -21,7 +21,7 @@ class ProgressBar:
         self.stream = sys.stderr if stream is None else stream
         self.tty = self.stream.isatty()
         self.start = time.perf_counter()
-        self._last_draw = -float("inf")
+        self._last_draw = -float('inf')
         self._last_tenth = -1
 
     def update(self, done: float) -> None:
@@ -33,20 +33,20 @@ class ProgressBar:
         if self.tty:
             if now - self._last_draw >= self.interval or fraction >= 1.0:
                 self._last_draw = now
-                self.stream.write("\r" + self._text(fraction, now))
+                self.stream.write('\r' + self._text(fraction, now))
                 self.stream.flush()
         elif int(fraction * 10) > self._last_tenth:
             self._last_tenth = int(fraction * 10)
-            self.stream.write(self._text(fraction, now) + "\n")
+            self.stream.write(self._text(fraction, now) + '\n')
             self.stream.flush()
 
     def close(self) -> None:
         """End the bar's line on a terminal."""
-        if self.tty and self._last_draw > -float("inf"):
-            self.stream.write("\n")
+        if self.tty and self._last_draw > -float('inf'):
+            self.stream.write('\n')
             self.stream.flush()
 
     def _text(self, fraction: float, now: float) -> str:
         filled = int(round(fraction * self.width))
-        bar = "#" * filled + "-" * (self.width - filled)
-        return f"{self.label} [{bar}] {100 * fraction:5.1f}% {now - self.start:6.1f} s"
+        bar = '#' * filled + '-' * (self.width - filled)
+        return f'{self.label} [{bar}] {100 * fraction:5.1f}% {now - self.start:6.1f} s'

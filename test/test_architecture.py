@@ -45,3 +45,10 @@ def test_a_wrong_way_import_breaks_the_contract(tmp_path, module, line, contract
     broken = [row for row in out.stdout.splitlines() if row.endswith('BROKEN')]
     assert any(row.startswith(contract) for row in broken), out.stdout
 
+
+
+def test_ruff_finds_nothing():
+    ruff = shutil.which('ruff') or str(Path(sys.executable).with_name('ruff'))
+    out = subprocess.run([ruff, 'check', '--no-cache', 'rail_mem_sim', 'test', 'benchmarks', 'launch',
+                          'scripts', 'setup.py'], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stdout + out.stderr

@@ -15,7 +15,7 @@ rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source
 
 from rail_mem_sim_msgs.msg import ContactState, RailDeflection, RunInfo, SimStatus, VehicleState  # noqa: E402
 
-PUBLISHER = textwrap.dedent('''
+PUBLISHER = textwrap.dedent("""
     import time
     import rclpy
     from rail_mem_sim_msgs.msg import ContactState
@@ -42,7 +42,7 @@ PUBLISHER = textwrap.dedent('''
         pub.publish(msg)
         rclpy.spin_once(node, timeout_sec=0.05)
     rclpy.shutdown()
-''')
+""")
 
 
 def test_generated_classes_are_rosidl_messages():

@@ -15,9 +15,9 @@ V_CR = (4.0 * K * EI / M**2) ** 0.25
 
 def _moving_force(speed, zeta=0.0):
     return TrackVehicleModel(load_config(overrides={
-        "vehicle.model": "moving_force", "vehicle.speed": speed,
-        "foundation.damping_ratio": zeta, "irregularity.amplitude": 0.0,
-        "transition.stiffness_ratio": 1.0}))
+        'vehicle.model': 'moving_force', 'vehicle.speed': speed,
+        'foundation.damping_ratio': zeta, 'irregularity.amplitude': 0.0,
+        'transition.stiffness_ratio': 1.0}))
 
 
 def test_static_point_load_profile():
@@ -30,7 +30,7 @@ def test_static_point_load_profile():
     assert np.max(np.abs(w - exact)) < 0.005 * exact.max()
 
 
-@pytest.mark.parametrize("speed", [50.0, 150.0, 250.0, 350.0])
+@pytest.mark.parametrize('speed', [50.0, 150.0, 250.0, 350.0])
 def test_undamped_moving_load_steady_state(speed):
     # Tolerance 1 % (issue 3); discretisation error is ~1e-7 here, and the steady state is
     # checked after 200 Newmark steps, so a start-up transient would also show.

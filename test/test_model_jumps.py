@@ -3,7 +3,7 @@ import numpy as np
 
 from rail_mem_sim.model.jumps import EpisodeTracker, episodes, jump_class, summarize
 
-LAYOUT = {"window_start": 2.0, "window_end": 10.0, "sustained_window": 3.0}
+LAYOUT = {'window_start': 2.0, 'window_end': 10.0, 'sustained_window': 3.0}
 
 
 def _record():
@@ -29,8 +29,8 @@ def test_classes_and_summary():
     x, contact = _record()
     force = np.where(contact, 1.0 + 0.5 * np.sin(x), 0.0)
     out = summarize(x, force, contact, 1.0, LAYOUT)
-    assert out["jump_class"] == "2" and out["jump_positions_m"] == [x[40], x[60]]
-    assert np.isclose(out["daf"], force[x >= 2.0].max())
+    assert out['jump_class'] == '2' and out['jump_positions_m'] == [x[40], x[60]]
+    assert np.isclose(out['daf'], force[x >= 2.0].max())
     contact[95:] = False            # lost to the end: sustained
-    assert summarize(x, force, contact, 1.0, LAYOUT)["jump_class"] == "S"
-    assert jump_class([], 10.0, 3.0) == "0"
+    assert summarize(x, force, contact, 1.0, LAYOUT)['jump_class'] == 'S'
+    assert jump_class([], 10.0, 3.0) == '0'

@@ -40,7 +40,7 @@ def _relative_error(x, reference):
 
 
 def _rail(contact_dofs=(400, 600, 880)):
-    nm = NewmarkConstants(CFG["solver.dt"])
+    nm = NewmarkConstants(CFG['solver.dt'])
     rail = MovingElementRail(CFG, nm, contact_dofs=list(contact_dofs))
     rail.configure(FoundationProfile.from_ratios(CFG, POINTS, RATIOS), 0.0, 90.0, 0.0)
     return rail
@@ -61,17 +61,17 @@ def _dense(rail, position, speed, accel):
             nn, ndn = partial_integrals(length, lo, hi)
             k_nn = k_nn + profile.stiffness[seg] * nn
             c_nn, c_ndn = c_nn + profile.damping[seg] * nn, c_ndn + profile.damping[seg] * ndn
-        damp = c_nn - 2.0 * m * speed * i["NdN"]
-        stiff = (rail.flexural_rigidity * i["ddNddN"] - m * speed**2 * i["dNdN"]
-                 - m * accel * i["NdN"] - speed * c_ndn + k_nn)
+        damp = c_nn - 2.0 * m * speed * i['NdN']
+        stiff = (rail.flexural_rigidity * i['ddNddN'] - m * speed**2 * i['dNdN']
+                 - m * accel * i['NdN'] - speed * c_ndn + k_nn)
         d = slice(2 * e, 2 * e + 4)
-        a[d, d] += stiff + nm.c_v * damp + nm.c_a * m * i["NN"]
+        a[d, d] += stiff + nm.c_v * damp + nm.c_a * m * i['NN']
         c[d, d] += damp
     a[rail.fixed_dofs], a[:, rail.fixed_dofs], c[rail.fixed_dofs] = 0.0, 0.0, 0.0
     a[rail.fixed_dofs, rail.fixed_dofs] = 1.0
     mass = np.zeros_like(a)
     for e in range(rail.elements):
-        mass[2 * e:2 * e + 4, 2 * e:2 * e + 4] += m * i["NN"]
+        mass[2 * e:2 * e + 4, 2 * e:2 * e + 4] += m * i['NN']
     mass[rail.fixed_dofs] = 0.0
     return a, c, mass
 
@@ -86,11 +86,11 @@ def test_split_element_polynomial_matches_quadrature():
         assert np.allclose(np.tensordot(powers, ndn_poly, 1), ndn, rtol=0, atol=1e-15)
 
 
-@pytest.mark.parametrize("steps", [1, 40])
+@pytest.mark.parametrize('steps', [1, 40])
 def test_ramp_step_with_three_change_points_and_contacts_is_the_dense_solve(steps):
     # A ramp 90 -> 50 m/s at -5 m/s^2: every step has a new (v, a) and moves all three change
     # points (by 0.045 m, so element boundaries are crossed within 40 steps).
-    rail, nm = _rail(), NewmarkConstants(CFG["solver.dt"])
+    rail, nm = _rail(), NewmarkConstants(CFG['solver.dt'])
     par = TrackVehicleModel(CFG)._par
     rng = np.random.default_rng(3)
     speed, position = 90.0, 0.0
@@ -128,9 +128,9 @@ def test_zero_pivot_is_reported_with_its_column():
 def test_incremental_updates_equal_a_fresh_assembly_bit_for_bit():
     # Through a ramp and its end (a = 0 again) the bands are updated row by row; a rail
     # assembled afresh at the final state must hold the same bits.
-    model = TrackVehicleModel(load_config(overrides={"transition.stiffness_ratio": 8.0,
-                                                     "transition.position": 31.0,
-                                                     "vehicle.max_acceleration": 20.0}))
+    model = TrackVehicleModel(load_config(overrides={'transition.stiffness_ratio': 8.0,
+                                                     'transition.position': 31.0,
+                                                     'vehicle.max_acceleration': 20.0}))
     model.advance(100)
     model.set_target_speed(80.0)
     model.advance(5)
@@ -139,5 +139,5 @@ def test_incremental_updates_equal_a_fresh_assembly_bit_for_bit():
     assert model.speed == 80.0 and model.acceleration == 0.0 and model.transition_phase == 2
     fresh = MovingElementRail(model.config, model.newmark)
     fresh.configure(FoundationProfile.from_config(model.config), model.position, 80.0, 0.0)
-    for name in ("bands", "lu", "inv", "responses"):
+    for name in ('bands', 'lu', 'inv', 'responses'):
         assert np.array_equal(getattr(model.rail.state, name), getattr(fresh.state, name)), name

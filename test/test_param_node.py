@@ -12,8 +12,6 @@ from ros_harness import Probe, executable, start_node, stop  # noqa: E402
 
 from rail_mem_sim.cases.schedules import Schedule, load_schedule  # noqa: E402
 from rail_mem_sim.nodes.param_node import ParamNode  # noqa: E402
-import rclpy.executors  # noqa: E402
-import rclpy.node  # noqa: E402
 
 
 @pytest.fixture

@@ -18,8 +18,7 @@ from ros_harness import executable  # noqa: E402
 
 def _cells(path):
     data = json.loads(path.read_text())
-    key = lambda c: (c['amplitude_m'], c['speed_m_s'], c['stiffness_ratio'])
-    return {key(c): c for c in data['cells']}, data
+    return {(c['amplitude_m'], c['speed_m_s'], c['stiffness_ratio']): c for c in data['cells']}, data
 
 
 @pytest.fixture(scope='module')

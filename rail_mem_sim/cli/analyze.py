@@ -53,7 +53,7 @@ def write_outputs(runs: Sequence[Run], cells: list[dict[str, Any]], out: Path) -
 
 # --------------------------------------------------------------------------- command line
 
-HELP_EPILOG = '''\
+HELP_EPILOG = """\
 forms:
   rail-mem-analyze BAG... [--out DIR] [--json FILE]
       analyse recordings: per-run DAF and jump class, the paper-layout table on stdout
@@ -69,7 +69,7 @@ says how many messages that gave.
 exit codes: 0 success; 1 no complete run, or a run with a gap in its steps; 2 a bag is
 missing, unreadable or not a rail_mem_sim recording (not MCAP, garbage metadata.yaml, messages
 not CDR), a repair failed (nothing is left behind), or a usage error
-'''
+"""
 
 
 def build_parser() -> argparse.ArgumentParser:

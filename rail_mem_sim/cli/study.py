@@ -34,13 +34,13 @@ from rail_mem_sim.report import tables
 from rail_mem_sim.study.record import RunRecord
 from rail_mem_sim.study.runner import TIMESERIES_COLUMNS, plain, run_cases, simulate, write_timeseries
 
-PROG = "rail-mem-study"
+PROG = 'rail-mem-study'
 
 
 def _output_path(path: str | None) -> None:
     """Refuse an output file whose folder does not exist before the run, not after it."""
     if path and not Path(path).resolve().parent.is_dir():
-        raise ConfigError(f"{path}: its folder {Path(path).resolve().parent} does not exist")
+        raise ConfigError(f'{path}: its folder {Path(path).resolve().parent} does not exist')
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -48,18 +48,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_run(config)
     _output_path(args.timeseries)
     fields = [f for _, f in TIMESERIES_COLUMNS] if args.timeseries else []
-    bar = ProgressBar(config["solver.distance"], "run")
+    bar = ProgressBar(config['solver.distance'], 'run')
     record, model = simulate(config, fields, progress=bar.update)
     bar.close()
     summary = record.summary
     if args.profile:
         r, deflection = model.rail_profile()
-        summary["rail_profile"] = {"r_m": plain(np.asarray(r)),
-                                   "deflection_m": plain(np.asarray(deflection))}
+        summary['rail_profile'] = {'r_m': plain(np.asarray(r)),
+                                   'deflection_m': plain(np.asarray(deflection))}
     if args.timeseries:
         write_timeseries(args.timeseries, record.arrays)
     json.dump(summary, sys.stdout, allow_nan=False)
-    sys.stdout.write("\n")
+    sys.stdout.write('\n')
     return 0
 
 
@@ -75,10 +75,10 @@ def profile_length(text: str) -> float:
     try:
         length = float(text)
     except ValueError:
-        length = float("nan")
+        length = float('nan')
     if not 0.0 < length <= PROFILE_MAX_LENGTH:   # NaN fails too
-        raise ConfigError(f"--length={text!r} is not allowed: expected a track length in "
-                          f"(0, {PROFILE_MAX_LENGTH:g}] m")
+        raise ConfigError(f'--length={text!r} is not allowed: expected a track length in '
+                          f'(0, {PROFILE_MAX_LENGTH:g}] m')
     return length
 
 
@@ -100,33 +100,33 @@ def cmd_profile(args: argparse.Namespace) -> int:
     if length > period:
         warnings.warn(f"--length={length:g} m is longer than the realisation's period {period:.6g} m "
                       f"(set by solver.distance + mesh.length): the profile repeats", ConfigWarning)
-    with open(args.csv, "w", encoding="utf-8") as fh:
-        fh.write("x_m,height_m\n")
-        fh.writelines(f"{a!r},{b!r}\n" for a, b in zip(x.tolist(), height.tolist()))
+    with open(args.csv, 'w', encoding='utf-8') as fh:
+        fh.write('x_m,height_m\n')
+        fh.writelines(f'{a!r},{b!r}\n' for a, b in zip(x.tolist(), height.tolist()))
     print(args.csv)
     if args.png:
         from rail_mem_sim.report import profiles  # matplotlib only when a plot is asked for
         target = None
-        if config["irregularity.kind"] == "spectrum":
-            omega = np.geomspace(*irregularity.band(config["irregularity.min_wavelength"],
-                                                    config["irregularity.max_wavelength"]), 400)
-            target = (omega, irregularity.SPECTRA[config["irregularity.spectrum"]](omega))
+        if config['irregularity.kind'] == 'spectrum':
+            omega = np.geomspace(*irregularity.band(config['irregularity.min_wavelength'],
+                                                    config['irregularity.max_wavelength']), 400)
+            target = (omega, irregularity.SPECTRA[config['irregularity.spectrum']](omega))
         print(profiles.plot_railhead_profile(x, height, args.png, target,
                                              title=_profile_title(config)))
     return 0
 
 
 def _profile_title(config: dict) -> str:
-    kind = config["irregularity.kind"]
-    what = {"sine": f"sine, a = {config['irregularity.amplitude'] * 1e3:g} mm, lambda = "
+    kind = config['irregularity.kind']
+    what = {'sine': f"sine, a = {config['irregularity.amplitude'] * 1e3:g} mm, lambda = "
                     f"{config['irregularity.wavelength']:g} m",
-            "spectrum": f"{config['irregularity.spectrum']}, seed {config['irregularity.seed']}, "
+            'spectrum': f"{config['irregularity.spectrum']}, seed {config['irregularity.seed']}, "
                         f"{config['irregularity.min_wavelength']:g}-"
                         f"{config['irregularity.max_wavelength']:g} m",
-            "none": "no irregularity"}[kind]
+            'none': 'no irregularity'}[kind]
     dip = (f", dip {config['irregularity.dip_depth'] * 1e3:g} mm over "
-           f"{config['irregularity.dip_length']:g} m" if config["irregularity.dip_depth"] > 0 else "")
-    return f"Railhead profile: {what}{dip}"
+           f"{config['irregularity.dip_length']:g} m" if config['irregularity.dip_depth'] > 0 else '')
+    return f'Railhead profile: {what}{dip}'
 
 
 # --------------------------------------------------------------------------- the paper's grids
@@ -148,51 +148,51 @@ def run_table(table: str, change: BaseChange, jobs: int,
 def cmd_table(args: argparse.Namespace) -> int:
     _output_path(args.json)
     change = BaseChange.checked(args.config, args.set, (args.command,))
-    fields = ("position", "wheel_contact_force") if args.wheel_plots else ()
+    fields = ('position', 'wheel_contact_force') if args.wheel_plots else ()
     cells, records, wall = run_table(args.command, change, args.jobs, fields)
-    column = "speed_m_s" if args.command == "table3" else "stiffness_ratio"
+    column = 'speed_m_s' if args.command == 'table3' else 'stiffness_ratio'
     print(tables.to_markdown(cells, column))
     if tables.wheel_count(cells) > 1:
-        print("\n" + tables.to_markdown_wheels(cells, column))
+        print('\n' + tables.to_markdown_wheels(cells, column))
     if args.wheel_plots:
         _write_wheel_plots(Path(args.wheel_plots), records)
-    print(f"{args.command}: {len(cells)} cases on {args.jobs} process(es) in {wall:.1f} s",
+    print(f'{args.command}: {len(cells)} cases on {args.jobs} process(es) in {wall:.1f} s',
           file=sys.stderr)
     if args.json:
         document = tables.to_json(cells)
-        document["wall_time_s"] = wall
-        document["jobs"] = args.jobs
-        Path(args.json).write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+        document['wall_time_s'] = wall
+        document['jobs'] = args.jobs
+        Path(args.json).write_text(json.dumps(document, indent=1) + '\n', encoding='utf-8')
     return 0
 
 
 def _write_wheel_plots(out: Path, records: Sequence[RunRecord]) -> None:
     from rail_mem_sim.report import figures  # matplotlib only when plots are asked for
     out.mkdir(parents=True, exist_ok=True)
-    for amplitude in sorted({r.case["amplitude_m"] for r in records}):
-        print(figures.plot_wheel_forces(records, amplitude, out / f"wheel_forces_a{amplitude * 1e3:g}mm.png"),
+    for amplitude in sorted({r.case['amplitude_m'] for r in records}):
+        print(figures.plot_wheel_forces(records, amplitude, out / f'wheel_forces_a{amplitude * 1e3:g}mm.png'),
               file=sys.stderr)
 
 
 # --------------------------------------------------------------------------- command line
 
 def _add_config_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", metavar="FILE",
-                   help="YAML parameter file (flat dotted or nested keys) on top of the defaults")
-    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
-                   help="override one parameter, e.g. --set vehicle.speed=70 (repeatable)")
+    p.add_argument('--config', metavar='FILE',
+                   help='YAML parameter file (flat dotted or nested keys) on top of the defaults')
+    p.add_argument('--set', metavar='KEY=VALUE', action='append', default=[],
+                   help='override one parameter, e.g. --set vehicle.speed=70 (repeatable)')
 
 
 def _jobs(text: str) -> int:
     value = int(text)
     if value < 1:
-        raise argparse.ArgumentTypeError(f"--jobs must be at least 1, got {value}")
+        raise argparse.ArgumentTypeError(f'--jobs must be at least 1, got {value}')
     return value
 
 
 def _add_jobs_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1,
-                   help="worker processes, one case each at a time (default: all cores)")
+    p.add_argument('--jobs', type=_jobs, default=os.cpu_count() or 1,
+                   help='worker processes, one case each at a time (default: all cores)')
 
 
 GRID_NOTE = ("The grid, its axes and its run layout come from config/%s.yaml. --config FILE "
@@ -202,50 +202,50 @@ GRID_NOTE = ("The grid, its axes and its run layout come from config/%s.yaml. --
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n')[0])
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
 
-    p = sub.add_parser("run", help="one simulation, JSON summary on stdout",
-                       description="Run one case to solver.distance and print a JSON summary.")
+    p = sub.add_parser('run', help='one simulation, JSON summary on stdout',
+                       description='Run one case to solver.distance and print a JSON summary.')
     _add_config_options(p)
-    p.add_argument("--timeseries", metavar="FILE.csv",
-                   help="write one CSV row per time step: " +
-                   ", ".join(h for h, _ in TIMESERIES_COLUMNS))
-    p.add_argument("--profile", action="store_true",
-                   help="add the rail deflection profile at the last step (rail_profile)")
+    p.add_argument('--timeseries', metavar='FILE.csv',
+                   help='write one CSV row per time step: ' +
+                   ', '.join(h for h, _ in TIMESERIES_COLUMNS))
+    p.add_argument('--profile', action='store_true',
+                   help='add the rail deflection profile at the last step (rail_profile)')
     p.set_defaults(func=cmd_run)
 
-    for name, what in (("table3", "Table 3: uniform track, classes by amplitude and speed"),
-                       ("table5", "Table 5: transition at 90 m/s, classes by amplitude and n")):
+    for name, what in (('table3', 'Table 3: uniform track, classes by amplitude and speed'),
+                       ('table5', 'Table 5: transition at 90 m/s, classes by amplitude and n')):
         p = sub.add_parser(name, help=what,
                            description=f"Run the paper's {what}; Markdown on stdout. "
                            + GRID_NOTE % name)
         _add_config_options(p)
         _add_jobs_option(p)
-        p.add_argument("--wheel-plots", metavar="DIR",
-                       help="write the contact force of each wheel against x - x0, one PNG per amplitude")
-        p.add_argument("--json", metavar="FILE",
+        p.add_argument('--wheel-plots', metavar='DIR',
+                       help='write the contact force of each wheel against x - x0, one PNG per amplitude')
+        p.add_argument('--json', metavar='FILE',
                        help='write {"cells": [...], "matches": k, "total": m}')
         p.set_defaults(func=cmd_table)
 
-    p = sub.add_parser("figures", help="PNG plots in the manner of the paper's Figs 3-7",
-                       description="Write fig3_*.png ... fig7_*.png in the manner of the "
-                       "paper, from the Table 3 and Table 5 grids. " + GRID_NOTE % "table3/table5")
+    p = sub.add_parser('figures', help="PNG plots in the manner of the paper's Figs 3-7",
+                       description='Write fig3_*.png ... fig7_*.png in the manner of the '
+                       'paper, from the Table 3 and Table 5 grids. ' + GRID_NOTE % 'table3/table5')
     _add_config_options(p)
-    p.add_argument("--out", metavar="DIR", required=True, help="output folder (created)")
+    p.add_argument('--out', metavar='DIR', required=True, help='output folder (created)')
     _add_jobs_option(p)
     p.set_defaults(func=cmd_figures)
 
-    p = sub.add_parser("profile", help="the railhead profile a run would see, CSV (and PNG)",
+    p = sub.add_parser('profile', help='the railhead profile a run would see, CSV (and PNG)',
                        description="Write the railhead height that a run of this configuration "
                        "would see, x from 0 to --length at most "
                        f"{PROFILE_SPACING:g} m apart, as CSV columns x_m,height_m (the model's "
                        "own evaluation); --png plots it beside its Welch PSD and the target "
                        "spectrum. Nothing is simulated.")
     _add_config_options(p)
-    p.add_argument("--length", metavar="M", required=True, help="metres of track from x = 0")
-    p.add_argument("--csv", metavar="FILE", required=True, help="output CSV file")
-    p.add_argument("--png", metavar="FILE", help="also plot the profile and its PSD")
+    p.add_argument('--length', metavar='M', required=True, help='metres of track from x = 0')
+    p.add_argument('--csv', metavar='FILE', required=True, help='output CSV file')
+    p.add_argument('--png', metavar='FILE', help='also plot the profile and its PSD')
     p.set_defaults(func=cmd_profile)
     sweep_cli.add_commands(sub)
     return parser
@@ -253,16 +253,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def cmd_figures(args: argparse.Namespace) -> int:
     from rail_mem_sim.report import figures  # matplotlib only when figures are asked for
-    out, change = Path(args.out), BaseChange.checked(args.config, args.set, ("table3", "table5"))
+    out, change = Path(args.out), BaseChange.checked(args.config, args.set, ('table3', 'table5'))
     out.mkdir(parents=True, exist_ok=True)
-    runs = run_cases(contact_comparison_configs(change), args.jobs, "figures 3-4",
-                     ("time", "rail_deflection_contact", "in_contact"))
-    written = [figures.plot_contact_comparison(runs, a, out / f"{name}_rail_deflection_a{a * 1e3:g}mm.png")
+    runs = run_cases(contact_comparison_configs(change), args.jobs, 'figures 3-4',
+                     ('time', 'rail_deflection_contact', 'in_contact'))
+    written = [figures.plot_contact_comparison(runs, a, out / f'{name}_rail_deflection_a{a * 1e3:g}mm.png')
                for name, a in CONTACT_AMPLITUDES.items()]
-    cells, records, _ = run_table("table5", change, args.jobs, ("position", "contact_force"))
-    written.append(figures.plot_daf_vs_ratio(cells, out / "fig5_daf_vs_stiffness_ratio.png"))
+    cells, records, _ = run_table('table5', change, args.jobs, ('position', 'contact_force'))
+    written.append(figures.plot_daf_vs_ratio(cells, out / 'fig5_daf_vs_stiffness_ratio.png'))
     written += [figures.plot_force_near_transition(
-        records, a, out / f"{name}_force_near_transition_a{a * 1e3:g}mm.png")
+        records, a, out / f'{name}_force_near_transition_a{a * 1e3:g}mm.png')
         for name, a in figures.TRANSITION_AMPLITUDES.items()]
     for path in written:
         print(path)
@@ -279,7 +279,7 @@ def _warning_printer(default):
             return default(message, category, filename, lineno, file, line)
         if str(message) not in seen:
             seen.add(str(message))
-            print(f"{PROG}: warning: {message}", file=sys.stderr)
+            print(f'{PROG}: warning: {message}', file=sys.stderr)
     return show
 
 
@@ -288,19 +288,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("always", ConfigWarning)
+            warnings.simplefilter('always', ConfigWarning)
             warnings.showwarning = _warning_printer(warnings.showwarning)
             return args.func(args)
     except ConfigError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(f'{PROG}: error: {exc}', file=sys.stderr)
     except OSError as exc:
         print(f"{PROG}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
     except KeyboardInterrupt:
-        resume = ": rerun the same command to resume" if args.command == "sweep" else ""
-        print(f"{PROG}: interrupted{resume}", file=sys.stderr)
+        resume = ': rerun the same command to resume' if args.command == 'sweep' else ''
+        print(f'{PROG}: interrupted{resume}', file=sys.stderr)
         return 130
     return 2
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -10,9 +10,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-CACHE_DIR = os.environ.get("NUMBA_CACHE_DIR") or str(
-    Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "rail_mem_sim" / "numba")
-os.environ["NUMBA_CACHE_DIR"] = CACHE_DIR
+CACHE_DIR = os.environ.get('NUMBA_CACHE_DIR') or str(
+    Path(os.environ.get('XDG_CACHE_HOME') or Path.home() / '.cache') / 'rail_mem_sim' / 'numba')
+os.environ['NUMBA_CACHE_DIR'] = CACHE_DIR
 
 import numba  # noqa: E402  (after the cache location is set)
 
@@ -21,4 +21,4 @@ if not numba.config.CACHE_DIR:      # numba was imported before this module
 
 #: Compiled and cached; IEEE division (``x / 0`` is inf, no exception: zero pivots are found
 #: by their callers' checks and reported by return code).
-jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+jit = numba.njit(cache=True, nogil=True, error_model='numpy')

@@ -51,24 +51,24 @@ class MovingElementRail:
 
     def __init__(self, cfg: dict, newmark: NewmarkConstants, contact_dofs=None):
         cfg = resolved(cfg)                       # mesh.length/elements 0: sized from the vehicle
-        self.elements = cfg["mesh.elements"]
-        self.length = cfg["mesh.length"]
+        self.elements = cfg['mesh.elements']
+        self.length = cfg['mesh.length']
         self.element_length = self.length / self.elements
         self.nodes, wheel_nodes = mesh_nodes(cfg)
         self.n_dof = n = 2 * (self.elements + 1)
         dofs = np.array(2 * wheel_nodes if contact_dofs is None else contact_dofs, dtype=np.int64)
         self.contact_dof = int(dofs[0])           # displacement DOF of the leading wheel's node
         self.fixed_dofs = np.array([0, 1, n - 2, n - 1])
-        self.flexural_rigidity = cfg["rail.flexural_rigidity"]
-        self.mass_per_length = m = cfg["rail.mass_per_length"]
+        self.flexural_rigidity = cfg['rail.flexural_rigidity']
+        self.mass_per_length = m = cfg['rail.mass_per_length']
         self.newmark = newmark
         self.integrals = i = element_integrals(self.element_length)
         free = np.ones(n)
         free[self.fixed_dofs] = 0.0
         nn_poly, ndn_poly = partial_integral_polynomials(self.element_length)
-        whole = np.stack([i["NN"], i["NdN"]])[:, None]
-        beam = np.stack([self.flexural_rigidity * i["ddNddN"] + newmark.c_a * m * i["NN"],
-                         -2.0 * m * newmark.c_v * i["NdN"]])
+        whole = np.stack([i['NN'], i['NdN']])[:, None]
+        beam = np.stack([self.flexural_rigidity * i['ddNddN'] + newmark.c_a * m * i['NN'],
+                         -2.0 * m * newmark.c_v * i['NdN']])
         e, w = self.elements, len(dofs)
         self.state = kernel.RailState(
             bands=np.zeros((9, banded.WIDTH, n)), parts=np.zeros((3, e, 4, 4)),
@@ -77,8 +77,8 @@ class MovingElementRail:
             free=free, segments=np.zeros((2, 1)), points=np.zeros(0), rel=np.zeros(0),
             lu=np.zeros((n, banded.WIDTH)), inv=np.zeros(n), contact_dofs=dofs,
             solutions=np.zeros((1 + w, n)), compliance=np.zeros((w, w)), pq=np.zeros(2 * n))
-        for part, block in ((kernel.S2, -m * i["dNdN"]), (kernel.S3, -m * i["NdN"]),
-                            (kernel.D1, -2.0 * m * i["NdN"]), (kernel.MASS, m * i["NN"])):
+        for part, block in ((kernel.S2, -m * i['dNdN']), (kernel.S3, -m * i['NdN']),
+                            (kernel.D1, -2.0 * m * i['NdN']), (kernel.MASS, m * i['NN'])):
             self._assemble(self.state.bands[part], block)
 
     def _assemble(self, band: np.ndarray, block: np.ndarray) -> None:
@@ -100,7 +100,7 @@ class MovingElementRail:
         kernel.combine(st.bands, speed, acceleration, 0, self.n_dof - 1)
         bad = banded.factor_from(st.bands[kernel.EFF], st.lu, st.inv, 0)
         if bad >= 0:
-            raise np.linalg.LinAlgError(f"zero pivot in column {bad} of the effective matrix")
+            raise np.linalg.LinAlgError(f'zero pivot in column {bad} of the effective matrix')
         banded.set_unit_loads(st.contact_dofs, st.responses)
         banded.solve_many(st.lu, st.inv, st.responses)
         banded.compliance_of(st.contact_dofs, st.responses, st.compliance)
@@ -122,7 +122,7 @@ class MovingElementRail:
         effective matrix safe without pivoting)."""
         i, m, st = self.integrals, self.mass_per_length, self.state
         k, _, c_ndn = st.found
-        blocks = (self.flexural_rigidity * i["ddNddN"] - m * speed * speed * i["dNdN"]
+        blocks = (self.flexural_rigidity * i['ddNddN'] - m * speed * speed * i['dNdN']
                   + k - speed * c_ndn)
         band = np.zeros((banded.WIDTH, self.n_dof))
         banded.assemble_rows(band, np.ascontiguousarray(blocks), st.free, 0, self.n_dof - 1)

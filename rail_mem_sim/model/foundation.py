@@ -37,19 +37,19 @@ class FoundationProfile:
     def from_ratios(cls, cfg: dict, points, ratios) -> "FoundationProfile":
         """Segments of ratios ``[1, *ratios]`` starting at ``points``, damping per
         ``transition.damping_rule``."""
-        k1, m = cfg["foundation.stiffness"], cfg["rail.mass_per_length"]
-        c1 = 2.0 * cfg["foundation.damping_ratio"] * math.sqrt(k1 * m)
+        k1, m = cfg['foundation.stiffness'], cfg['rail.mass_per_length']
+        c1 = 2.0 * cfg['foundation.damping_ratio'] * math.sqrt(k1 * m)
         n = np.concatenate([[1.0], np.asarray(ratios, dtype=float)])
-        damping = c1 * np.sqrt(n) if cfg["transition.damping_rule"] == "sqrt_stiffness" else c1 + 0.0 * n
+        damping = c1 * np.sqrt(n) if cfg['transition.damping_rule'] == 'sqrt_stiffness' else c1 + 0.0 * n
         return cls(np.asarray(points, dtype=float), k1 * n, damping)
 
     @classmethod
     def from_config(cls, cfg: dict, stiffness_ratio: float | None = None) -> "FoundationProfile":
         """The paper's transition at ``transition.position``; no change point if uniform."""
-        n = cfg["transition.stiffness_ratio"] if stiffness_ratio is None else stiffness_ratio
+        n = cfg['transition.stiffness_ratio'] if stiffness_ratio is None else stiffness_ratio
         if n == 1.0:
             return cls.from_ratios(cfg, [], [])
-        return cls.from_ratios(cfg, [cfg["transition.position"]], [n])
+        return cls.from_ratios(cfg, [cfg['transition.position']], [n])
 
     @property
     def segments(self) -> np.ndarray:
@@ -63,7 +63,7 @@ def segment_list(segments) -> list[tuple[float, float]]:
     out = []
     for seg in segments or ():
         if isinstance(seg, dict):
-            out.append((float(seg["start_m"]), float(seg["stiffness_ratio"])))
+            out.append((float(seg['start_m']), float(seg['stiffness_ratio'])))
         else:
             start, ratio = seg
             out.append((float(start), float(ratio)))
@@ -76,7 +76,7 @@ def profile_from_config(cfg, stiffness_ratio: float | None = None) -> Foundation
     ``transition.damping_rule``), else the two-segment shorthand ``transition.position`` /
     ``transition.stiffness_ratio`` (``stiffness_ratio`` overrides the latter: the run-time
     change). A segment of ``n = 1`` is kept as a change point (the same numbers to round-off)."""
-    segments = segment_list(cfg.get("track.segments"))
+    segments = segment_list(cfg.get('track.segments'))
     if segments:
         starts, ratios = zip(*segments)
         return FoundationProfile.from_ratios(cfg, list(starts), list(ratios))

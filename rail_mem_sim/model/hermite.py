@@ -54,9 +54,9 @@ def element_integrals(length: float) -> dict[str, np.ndarray]:
         ``int N_i X_j`` so ``NdN`` multiplies the nodal values of ``y`` to give ``int N y'``.
     """
     return {
-        "NN": length * _product_integral(COEF, COEF),
-        "NdN": _product_integral(COEF, _D1),
-        "dNdN": _product_integral(_D1, _D1) / length,
-        "ddNddN": _product_integral(_D2, _D2) / length**3,
+        'NN': length * _product_integral(COEF, COEF),
+        'NdN': _product_integral(COEF, _D1),
+        'dNdN': _product_integral(_D1, _D1) / length,
+        'ddNddN': _product_integral(_D2, _D2) / length**3,
     }
 

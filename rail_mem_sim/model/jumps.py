@@ -115,10 +115,10 @@ def in_window(found: list[Episode], window_start: float) -> list[Episode]:
 def jump_class(found: list[Episode], window_end: float, sustained_window: float) -> str:
     """``"0"``, the episode count, or ``"S"`` if one starts within the last ``sustained_window``."""
     if not found:
-        return "0"
+        return '0'
     if any(e.start_position >= window_end - sustained_window or math.isnan(e.end_position)
            for e in found):
-        return "S"
+        return 'S'
     return str(len(found))
 
 
@@ -140,19 +140,19 @@ def summarize(position, contact_force, in_contact, static_load: float,
     """
     position = np.asarray(position, dtype=float)
     force = np.asarray(contact_force, dtype=float)
-    start, end = layout["window_start"], layout["window_end"]
+    start, end = layout['window_start'], layout['window_end']
     found = in_window(episodes(position, in_contact, time), start)
     sel = position >= start
     window_force = force[sel] if sel.any() else force[:0]
     return {
-        "static_load_N": float(static_load),
-        "daf": dynamic_amplification_factor(position, force, static_load, start),
-        "max_contact_force_N": float(window_force.max()) if window_force.size else math.nan,
-        "min_contact_force_N": float(window_force.min()) if window_force.size else math.nan,
-        "jump_count": len(found),
-        "jump_class": jump_class(found, end, layout["sustained_window"]),
-        "jump_positions_m": [float(e.start_position) for e in found],
-        "episodes": [asdict(e) for e in found],
-        "window_start_m": float(start),
-        "window_end_m": float(end),
+        'static_load_N': float(static_load),
+        'daf': dynamic_amplification_factor(position, force, static_load, start),
+        'max_contact_force_N': float(window_force.max()) if window_force.size else math.nan,
+        'min_contact_force_N': float(window_force.min()) if window_force.size else math.nan,
+        'jump_count': len(found),
+        'jump_class': jump_class(found, end, layout['sustained_window']),
+        'jump_positions_m': [float(e.start_position) for e in found],
+        'episodes': [asdict(e) for e in found],
+        'window_start_m': float(start),
+        'window_end_m': float(end),
     }

@@ -34,20 +34,20 @@ def _table(speeds, ratios, rows) -> tuple[PaperCell, ...]:
 
 #: Table 3: uniform foundation (n = 1), wavelength 1 m; columns are speeds 50, 70, 90 m/s.
 TABLE3: tuple[PaperCell, ...] = _table((50.0, 70.0, 90.0), (1.0,), {
-    0.05e-3: ("0", "0", "0"),
-    2.0e-3: ("0", "0", "S"),
-    4.0e-3: ("S", "S", "S"),
+    0.05e-3: ('0', '0', '0'),
+    2.0e-3: ('0', '0', 'S'),
+    4.0e-3: ('S', 'S', 'S'),
 })
 
 #: Table 5: transition at 90 m/s; columns are stiffness ratios n = 1, 2, 4, 8, 16.
 TABLE5: tuple[PaperCell, ...] = _table((90.0,), (1.0, 2.0, 4.0, 8.0, 16.0), {
-    0.05e-3: ("0", "0", "0", "0", "0"),
-    0.10e-3: ("0", "0", "0", "2", "S"),
-    0.30e-3: ("0", "0", "0", "S", "S"),
-    0.50e-3: ("0", "0", "1", "S", "S"),
+    0.05e-3: ('0', '0', '0', '0', '0'),
+    0.10e-3: ('0', '0', '0', '2', 'S'),
+    0.30e-3: ('0', '0', '0', 'S', 'S'),
+    0.50e-3: ('0', '0', '1', 'S', 'S'),
 })
 
-TABLES: dict[str, tuple[PaperCell, ...]] = {"table3": TABLE3, "table5": TABLE5}
+TABLES: dict[str, tuple[PaperCell, ...]] = {'table3': TABLE3, 'table5': TABLE5}
 
 
 def _same(a: float, b: float) -> bool:

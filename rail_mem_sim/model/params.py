@@ -52,8 +52,8 @@ def clip(text: Any) -> str:
     :data:`SHOWN_CHARS` characters."""
     text = str(text)
     if not text.isprintable():
-        text = text.encode("unicode_escape").decode("ascii")
-    return text if len(text) <= SHOWN_CHARS else text[:SHOWN_CHARS] + "…"
+        text = text.encode('unicode_escape').decode('ascii')
+    return text if len(text) <= SHOWN_CHARS else text[:SHOWN_CHARS] + '…'
 
 
 def shown(value: Any) -> str:
@@ -81,7 +81,7 @@ class Parameter:
     min_inclusive: bool = True
     max_inclusive: bool = True
     choices: tuple[str, ...] = ()
-    runtime_setter: str = ""
+    runtime_setter: str = ''
 
     @property
     def runtime_mutable(self) -> bool:
@@ -91,15 +91,15 @@ class Parameter:
     def range_text(self) -> str:
         """Allowed range as a person reads it, e.g. ``(0, 500] m/s``."""
         if self.choices:
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        if self.kind == "segments":
-            return (f"a list of {{start_m, stiffness_ratio}}, start_m increasing, stiffness_ratio "
-                    f"in {SEGMENT_RATIO.range_text()}")
-        lo = "-inf" if self.minimum is None else f"{self.minimum:g}"
-        hi = "inf" if self.maximum is None else f"{self.maximum:g}"
-        left = "[" if self.minimum is not None and self.min_inclusive else "("
-        right = "]" if self.maximum is not None and self.max_inclusive else ")"
-        return f"{left}{lo}, {hi}{right} {self.unit}".rstrip()
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        if self.kind == 'segments':
+            return (f'a list of {{start_m, stiffness_ratio}}, start_m increasing, stiffness_ratio '
+                    f'in {SEGMENT_RATIO.range_text()}')
+        lo = '-inf' if self.minimum is None else f'{self.minimum:g}'
+        hi = 'inf' if self.maximum is None else f'{self.maximum:g}'
+        left = '[' if self.minimum is not None and self.min_inclusive else '('
+        right = ']' if self.maximum is not None and self.max_inclusive else ')'
+        return f'{left}{lo}, {hi}{right} {self.unit}'.rstrip()
 
 
 def _p(name, kind, default, unit, description, **kw) -> Parameter:
@@ -110,145 +110,145 @@ _POS = dict(minimum=0.0, min_inclusive=False)
 _NONNEG = dict(minimum=0.0)
 
 SCHEMA: dict[str, Parameter] = {p.name: p for p in [
-    _p("vehicle.model", "str", "sprung_mass", "",
-       "Vehicle model: three-mass sprung vehicle (one wheel, vehicle.*), constant moving "
-       "forces (one per wheel, its static load) or the 10-DOF half car (four wheels, car.*)",
-       choices=("sprung_mass", "moving_force", "half_car")),
-    _p("vehicle.axle_layout", "str", "single", "",
-       "Wheels of vehicle.model=moving_force: one force (single, load of the sprung set) or the "
-       "four wheels of the half car (car, loads from its statics); half_car always has four",
-       choices=("single", "car")),
-    _p("vehicle.speed", "float", 90.0, "m/s",
-       "Initial (and target) speed; must stay below the critical speed of the track",
-       runtime_setter="set_target_speed", **_POS),
-    _p("vehicle.max_acceleration", "float", 5.0, "m/s^2",
-       "Bound on the acceleration used to ramp run-time speed changes", maximum=100.0, **_POS),
-    _p("vehicle.car_body_mass", "float", 2000.0, "kg", "Car body mass per wheel", **_POS),
-    _p("vehicle.bogie_mass", "float", 300.0, "kg", "Bogie mass per wheel", **_POS),
-    _p("vehicle.wheelset_mass", "float", 940.0, "kg", "Wheelset mass per wheel", **_POS),
-    _p("vehicle.secondary_stiffness", "float", 1.2e5, "N/m",
-       "Secondary suspension stiffness (car body - bogie)", **_POS),
-    _p("vehicle.secondary_damping", "float", 1.25e4, "N s/m",
-       "Secondary suspension damping (car body - bogie)", **_NONNEG),
-    _p("vehicle.primary_stiffness", "float", 1.0e6, "N/m",
-       "Primary suspension stiffness (bogie - wheelset)", **_POS),
-    _p("vehicle.primary_damping", "float", 5.0e3, "N s/m",
-       "Primary suspension damping (bogie - wheelset)", **_NONNEG),
+    _p('vehicle.model', 'str', 'sprung_mass', '',
+       'Vehicle model: three-mass sprung vehicle (one wheel, vehicle.*), constant moving '
+       'forces (one per wheel, its static load) or the 10-DOF half car (four wheels, car.*)',
+       choices=('sprung_mass', 'moving_force', 'half_car')),
+    _p('vehicle.axle_layout', 'str', 'single', '',
+       'Wheels of vehicle.model=moving_force: one force (single, load of the sprung set) or the '
+       'four wheels of the half car (car, loads from its statics); half_car always has four',
+       choices=('single', 'car')),
+    _p('vehicle.speed', 'float', 90.0, 'm/s',
+       'Initial (and target) speed; must stay below the critical speed of the track',
+       runtime_setter='set_target_speed', **_POS),
+    _p('vehicle.max_acceleration', 'float', 5.0, 'm/s^2',
+       'Bound on the acceleration used to ramp run-time speed changes', maximum=100.0, **_POS),
+    _p('vehicle.car_body_mass', 'float', 2000.0, 'kg', 'Car body mass per wheel', **_POS),
+    _p('vehicle.bogie_mass', 'float', 300.0, 'kg', 'Bogie mass per wheel', **_POS),
+    _p('vehicle.wheelset_mass', 'float', 940.0, 'kg', 'Wheelset mass per wheel', **_POS),
+    _p('vehicle.secondary_stiffness', 'float', 1.2e5, 'N/m',
+       'Secondary suspension stiffness (car body - bogie)', **_POS),
+    _p('vehicle.secondary_damping', 'float', 1.25e4, 'N s/m',
+       'Secondary suspension damping (car body - bogie)', **_NONNEG),
+    _p('vehicle.primary_stiffness', 'float', 1.0e6, 'N/m',
+       'Primary suspension stiffness (bogie - wheelset)', **_POS),
+    _p('vehicle.primary_damping', 'float', 5.0e3, 'N s/m',
+       'Primary suspension damping (bogie - wheelset)', **_NONNEG),
     # Half car (docs/THEORY.md §11, §10): the project's own set of typical magnitudes for a
     # high-speed passenger car on one rail, not any one published vehicle.
-    _p("car.body_mass", "float", 20000.0, "kg",
+    _p('car.body_mass', 'float', 20000.0, 'kg',
        "Half car: car body mass M_c on one rail (project's typical magnitude)", **_POS),
-    _p("car.body_pitch_inertia", "float", 8.5e5, "kg m^2",
+    _p('car.body_pitch_inertia', 'float', 8.5e5, 'kg m^2',
        "Half car: car body pitch inertia J_c (project's typical magnitude)", **_POS),
-    _p("car.bogie_mass", "float", 1600.0, "kg",
+    _p('car.bogie_mass', 'float', 1600.0, 'kg',
        "Half car: mass M_b of each bogie (project's typical magnitude)", **_POS),
-    _p("car.bogie_pitch_inertia", "float", 1600.0, "kg m^2",
+    _p('car.bogie_pitch_inertia', 'float', 1600.0, 'kg m^2',
        "Half car: pitch inertia J_b of each bogie (project's typical magnitude)", **_POS),
-    _p("car.wheelset_mass", "float", 1200.0, "kg",
+    _p('car.wheelset_mass', 'float', 1200.0, 'kg',
        "Half car: mass m_w of each wheelset on this rail (project's typical magnitude)", **_POS),
-    _p("car.secondary_stiffness", "float", 4.0e5, "N/m",
+    _p('car.secondary_stiffness', 'float', 4.0e5, 'N/m',
        "Half car: secondary suspension stiffness k_s at each bogie centre (project's typical "
        "magnitude)", **_POS),
-    _p("car.secondary_damping", "float", 5.0e4, "N s/m",
+    _p('car.secondary_damping', 'float', 5.0e4, 'N s/m',
        "Half car: secondary suspension damping c_s at each bogie centre (project's typical "
        "magnitude)", **_NONNEG),
-    _p("car.primary_stiffness", "float", 1.0e6, "N/m",
+    _p('car.primary_stiffness', 'float', 1.0e6, 'N/m',
        "Half car: primary suspension stiffness k_p at each wheel (project's typical magnitude)",
        **_POS),
-    _p("car.primary_damping", "float", 1.0e4, "N s/m",
+    _p('car.primary_damping', 'float', 1.0e4, 'N s/m',
        "Half car: primary suspension damping c_p at each wheel (project's typical magnitude)",
        **_NONNEG),
-    _p("car.bogie_spacing", "float", 17.5, "m",
+    _p('car.bogie_spacing', 'float', 17.5, 'm',
        "Half car: distance 2 l_c between the bogie centres (project's typical magnitude)",
        maximum=1000.0, **_POS),
-    _p("car.wheelbase", "float", 2.5, "m",
+    _p('car.wheelbase', 'float', 2.5, 'm',
        "Half car: distance 2 l_w between the wheels of a bogie, < car.bogie_spacing (project's "
        "typical magnitude)", maximum=1000.0, **_POS),
-    _p("train.cars", "int", 1, "",
-       "Identical cars in the train (half car or a car of moving forces), no couplers",
+    _p('train.cars', 'int', 1, '',
+       'Identical cars in the train (half car or a car of moving forces), no couplers',
        minimum=1, maximum=50),
-    _p("train.car_spacing", "float", 25.0, "m",
+    _p('train.car_spacing', 'float', 25.0, 'm',
        "Distance between the leading wheels of consecutive cars, longer than a car's wheel "
        "span car.bogie_spacing + car.wheelbase", maximum=10000.0, **_POS),
-    _p("rail.flexural_rigidity", "float", 6.12e6, "N m^2", "Rail bending stiffness EI", **_POS),
-    _p("rail.mass_per_length", "float", 60.34, "kg/m", "Rail mass per length", **_POS),
-    _p("foundation.stiffness", "float", 1.0e7, "N/m^2",
-       "Winkler foundation stiffness k1 (before the transition)", **_POS),
-    _p("foundation.damping_ratio", "float", 0.1, "",
-       "Foundation damping ratio zeta; damping per length c = 2 zeta sqrt(k m)",
+    _p('rail.flexural_rigidity', 'float', 6.12e6, 'N m^2', 'Rail bending stiffness EI', **_POS),
+    _p('rail.mass_per_length', 'float', 60.34, 'kg/m', 'Rail mass per length', **_POS),
+    _p('foundation.stiffness', 'float', 1.0e7, 'N/m^2',
+       'Winkler foundation stiffness k1 (before the transition)', **_POS),
+    _p('foundation.damping_ratio', 'float', 0.1, '',
+       'Foundation damping ratio zeta; damping per length c = 2 zeta sqrt(k m)',
        maximum=10.0, **_NONNEG),
-    _p("transition.position", "float", 45.0, "m",
-       "Transition point x0, measured from the start of travel of the contact point",
+    _p('transition.position', 'float', 45.0, 'm',
+       'Transition point x0, measured from the start of travel of the contact point',
        minimum=-1.0e6, maximum=1.0e6),
-    _p("transition.stiffness_ratio", "float", 1.0, "",
-       "k2/k1 beyond the transition; 1 means a uniform track (no transition)",
-       maximum=1000.0, runtime_setter="set_stiffness_ratio", **_POS),
-    _p("transition.damping_rule", "str", "sqrt_stiffness", "",
-       "Damping beyond the transition: sqrt_stiffness c2 = 2 zeta sqrt(k2 m), constant c2 = c1",
-       choices=("sqrt_stiffness", "constant")),
-    _p("contact.model", "str", "hertz", "", "Wheel-rail contact law",
-       choices=("hertz", "linear")),
-    _p("contact.young_modulus", "float", 2.1e11, "Pa", "Young's modulus of wheel and rail", **_POS),
-    _p("contact.poisson_ratio", "float", 0.3, "", "Poisson's ratio of wheel and rail",
+    _p('transition.stiffness_ratio', 'float', 1.0, '',
+       'k2/k1 beyond the transition; 1 means a uniform track (no transition)',
+       maximum=1000.0, runtime_setter='set_stiffness_ratio', **_POS),
+    _p('transition.damping_rule', 'str', 'sqrt_stiffness', '',
+       'Damping beyond the transition: sqrt_stiffness c2 = 2 zeta sqrt(k2 m), constant c2 = c1',
+       choices=('sqrt_stiffness', 'constant')),
+    _p('contact.model', 'str', 'hertz', '', 'Wheel-rail contact law',
+       choices=('hertz', 'linear')),
+    _p('contact.young_modulus', 'float', 2.1e11, 'Pa', "Young's modulus of wheel and rail", **_POS),
+    _p('contact.poisson_ratio', 'float', 0.3, '', "Poisson's ratio of wheel and rail",
        maximum=0.5, max_inclusive=False, **_NONNEG),
-    _p("contact.wheel_radius", "float", 0.46, "m", "Wheel rolling radius", **_POS),
-    _p("contact.rail_radius", "float", 0.30, "m", "Railhead transverse radius", **_POS),
-    _p("irregularity.amplitude", "float", 0.0005, "m",
-       "Amplitude a of the sinusoidal railhead irregularity", maximum=0.05,
-       runtime_setter="set_irregularity_amplitude", **_NONNEG),
-    _p("irregularity.wavelength", "float", 1.0, "m", "Irregularity wavelength lambda",
+    _p('contact.wheel_radius', 'float', 0.46, 'm', 'Wheel rolling radius', **_POS),
+    _p('contact.rail_radius', 'float', 0.30, 'm', 'Railhead transverse radius', **_POS),
+    _p('irregularity.amplitude', 'float', 0.0005, 'm',
+       'Amplitude a of the sinusoidal railhead irregularity', maximum=0.05,
+       runtime_setter='set_irregularity_amplitude', **_NONNEG),
+    _p('irregularity.wavelength', 'float', 1.0, 'm', 'Irregularity wavelength lambda',
        maximum=100.0, **_POS),
-    _p("irregularity.ramp_length", "float", 3.0, "m",
-       "Length x_c over which the irregularity (any kind) ramps in from zero; 0 switches the "
-       "ramp off", maximum=1000.0, **_NONNEG),
+    _p('irregularity.ramp_length', 'float', 3.0, 'm',
+       'Length x_c over which the irregularity (any kind) ramps in from zero; 0 switches the '
+       'ramp off', maximum=1000.0, **_NONNEG),
     # docs/THEORY.md §12: random railhead profiles and a local dip.
-    _p("irregularity.kind", "str", "sine", "",
+    _p('irregularity.kind', 'str', 'sine', '',
        "Railhead profile: the paper's sine (irregularity.amplitude, .wavelength), a random "
        "realisation of irregularity.spectrum, or none (a dip may be added to any)",
-       choices=("sine", "spectrum", "none")),
-    _p("irregularity.spectrum", "str", "fra4", "",
-       "Spectrum of irregularity.kind=spectrum: US FRA classes 1-6 (6 the best track) or the "
-       "German high-speed spectra of low and high interference",
-       choices=("fra1", "fra2", "fra3", "fra4", "fra5", "fra6", "german_low", "german_high")),
-    _p("irregularity.seed", "int", 0, "",
-       "Seed of the random phases of irregularity.kind=spectrum: one seed, one realisation",
+       choices=('sine', 'spectrum', 'none')),
+    _p('irregularity.spectrum', 'str', 'fra4', '',
+       'Spectrum of irregularity.kind=spectrum: US FRA classes 1-6 (6 the best track) or the '
+       'German high-speed spectra of low and high interference',
+       choices=('fra1', 'fra2', 'fra3', 'fra4', 'fra5', 'fra6', 'german_low', 'german_high')),
+    _p('irregularity.seed', 'int', 0, '',
+       'Seed of the random phases of irregularity.kind=spectrum: one seed, one realisation',
        **_NONNEG),
-    _p("irregularity.min_wavelength", "float", 1.0, "m",
+    _p('irregularity.min_wavelength', 'float', 1.0, 'm',
        "Shortest wavelength of the random profile's band, at least two elements",
        maximum=1000.0, **_POS),
-    _p("irregularity.max_wavelength", "float", 50.0, "m",
+    _p('irregularity.max_wavelength', 'float', 50.0, 'm',
        "Longest wavelength of the random profile's band, > irregularity.min_wavelength",
        maximum=1000.0, **_POS),
-    _p("irregularity.dip_depth", "float", 0.0, "m",
-       "Depth d of a cosine dip (weld or joint) added to any kind; 0: no dip", maximum=0.05,
+    _p('irregularity.dip_depth', 'float', 0.0, 'm',
+       'Depth d of a cosine dip (weld or joint) added to any kind; 0: no dip', maximum=0.05,
        **_NONNEG),
-    _p("irregularity.dip_length", "float", 1.0, "m", "Length L_d of the dip, at least two "
-       "elements", maximum=100.0, **_POS),
-    _p("irregularity.dip_position", "float", 0.0, "m",
-       "Start x_d of the dip along the track (x from the start of travel)",
+    _p('irregularity.dip_length', 'float', 1.0, 'm', 'Length L_d of the dip, at least two '
+       'elements', maximum=100.0, **_POS),
+    _p('irregularity.dip_position', 'float', 0.0, 'm',
+       'Start x_d of the dip along the track (x from the start of travel)',
        minimum=-1.0e6, maximum=1.0e6),
-    _p("track.segments", "segments", [], "",
-       "Stiffness profile: a list of {start_m, stiffness_ratio} (n_j = k_j/k1 from start_m on, "
-       "k1 before the first; damping by transition.damping_rule), start_m increasing; empty: "
-       "the two-segment shorthand transition.position/stiffness_ratio"),
-    _p("mesh.length", "float", 0.0, "m",
+    _p('track.segments', 'segments', [], '',
+       'Stiffness profile: a list of {start_m, stiffness_ratio} (n_j = k_j/k1 from start_m on, '
+       'k1 before the first; damping by transition.damping_rule), start_m increasing; empty: '
+       'the two-segment shorthand transition.position/stiffness_ratio'),
+    _p('mesh.length', 'float', 0.0, 'm',
        "Length of the moving-element domain; 0 = automatic: 30 m ahead of the leading and "
        "behind the last wheel (60 m for one wheel, the paper's)", **_NONNEG),
-    _p("mesh.elements", "int", 0, "",
+    _p('mesh.elements', 'int', 0, '',
        "Number of equal elements; 0 = automatic: elements of 0.1 m (600 for 60 m, the paper's)",
        minimum=0, maximum=100000),
-    _p("solver.dt", "float", 0.0005, "s", "Newmark time step", maximum=0.01, **_POS),
-    _p("solver.distance", "float", 90.0, "m",
-       "Travel of the contact point at which the run ends; 0: unbounded (an endless run, as "
-       "sim_node runs by default; a study run needs a finite one)", **_NONNEG),
-    _p("analysis.window_reference", "str", "transition", "",
-       "Origin of the analysis window: the start of travel or the transition point x0",
-       choices=("start", "transition")),
-    _p("analysis.window_offset", "float", -5.0, "m",
-       "Start of the analysis window (episodes counted, DAF taken) relative to its origin"),
-    _p("analysis.sustained_window", "float", 15.0, "m",
-       "Class S when a loss-of-contact episode still starts within this last travel", **_NONNEG),
-    _p("gravity", "float", 9.81, "m/s^2", "Gravitational acceleration", **_POS),
+    _p('solver.dt', 'float', 0.0005, 's', 'Newmark time step', maximum=0.01, **_POS),
+    _p('solver.distance', 'float', 90.0, 'm',
+       'Travel of the contact point at which the run ends; 0: unbounded (an endless run, as '
+       'sim_node runs by default; a study run needs a finite one)', **_NONNEG),
+    _p('analysis.window_reference', 'str', 'transition', '',
+       'Origin of the analysis window: the start of travel or the transition point x0',
+       choices=('start', 'transition')),
+    _p('analysis.window_offset', 'float', -5.0, 'm',
+       'Start of the analysis window (episodes counted, DAF taken) relative to its origin'),
+    _p('analysis.sustained_window', 'float', 15.0, 'm',
+       'Class S when a loss-of-contact episode still starts within this last travel', **_NONNEG),
+    _p('gravity', 'float', 9.81, 'm/s^2', 'Gravitational acceleration', **_POS),
 ]}
 
 
@@ -257,25 +257,25 @@ class _Loader(yaml.SafeLoader):
 
 
 _Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)?(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)$|^[-+]?[0-9][0-9_]*\.[0-9_]*$"
-               r"|^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$"),
-    list("-+0123456789.niNI"))
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*)?(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)$|^[-+]?[0-9][0-9_]*\.[0-9_]*$'
+               r'|^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$'),
+    list('-+0123456789.niNI'))
 
 
-def _yaml(text_or_stream, source: str = "YAML text"):
+def _yaml(text_or_stream, source: str = 'YAML text'):
     """Parse YAML; a syntax error becomes a ConfigError naming the source and the place."""
     try:
         return yaml.load(text_or_stream, Loader=_Loader)
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise ConfigError(f"{source}:{where}: not valid YAML ({clip(problem)})") from None
+        mark = getattr(err, 'problem_mark', None)
+        where = f' line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        problem = getattr(err, 'problem', None) or str(err).splitlines()[0]
+        raise ConfigError(f'{source}:{where}: not valid YAML ({clip(problem)})') from None
     except RecursionError:
-        raise ConfigError(f"{source}: not valid YAML (nested too deeply)") from None
+        raise ConfigError(f'{source}: not valid YAML (nested too deeply)') from None
     except ValueError as err:  # an integer of more than 4300 digits
-        raise ConfigError(f"{source}: not a usable value ({clip(err)})") from None
+        raise ConfigError(f'{source}: not a usable value ({clip(err)})') from None
 
 
 def load_yaml(path: str | Path) -> Any:
@@ -288,20 +288,20 @@ def load_yaml(path: str | Path) -> Any:
     OSError
         The file cannot be read (missing, a directory, no permission).
     """
-    with open(path, "rb") as fh:
+    with open(path, 'rb') as fh:
         data = fh.read(MAX_FILE_BYTES + 1)
     if len(data) > MAX_FILE_BYTES:
-        raise ConfigError(f"{path}: larger than {MAX_FILE_BYTES >> 10} KiB: not a parameter file")
+        raise ConfigError(f'{path}: larger than {MAX_FILE_BYTES >> 10} KiB: not a parameter file')
     try:
-        text = data.decode("utf-8")
+        text = data.decode('utf-8')
     except UnicodeDecodeError as err:
-        raise ConfigError(f"{path}: not UTF-8 text (byte 0x{data[err.start]:02x} at offset "
-                          f"{err.start}): not a YAML parameter file") from None
+        raise ConfigError(f'{path}: not UTF-8 text (byte 0x{data[err.start]:02x} at offset '
+                          f'{err.start}): not a YAML parameter file') from None
     return _yaml(text, str(path))
 
 
 #: The discretisation: fixed for the lifetime of a simulator (read-only in sim_node).
-DISCRETISATION_KEYS = ("mesh.length", "mesh.elements", "solver.dt")
+DISCRETISATION_KEYS = ('mesh.length', 'mesh.elements', 'solver.dt')
 
 
 def iter_schema() -> Iterator[Parameter]:
@@ -320,7 +320,7 @@ def critical_speed(stiffness: float, flexural_rigidity: float, mass_per_length: 
 
 
 #: A number written as text: YAML 1.1 loaders read ``2e7`` (no dot) as the string "2e7".
-_NUMBER_TEXT = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_NUMBER_TEXT = re.compile(r'[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?')
 
 
 def _number(p: Parameter, value: Any) -> int | float:
@@ -328,19 +328,19 @@ def _number(p: Parameter, value: Any) -> int | float:
     (never a bool, which YAML reads from ``yes``/``no``)."""
     if isinstance(value, str) and _NUMBER_TEXT.fullmatch(value.strip()):
         try:
-            value = float(value) if any(c in value for c in ".eE") else int(value)
+            value = float(value) if any(c in value for c in '.eE') else int(value)
         except ValueError:  # more than 4300 digits
-            raise ConfigError(f"{p.name}={shown(value)} is out of range: allowed "
-                              f"{p.range_text()}") from None
+            raise ConfigError(f'{p.name}={shown(value)} is out of range: allowed '
+                              f'{p.range_text()}') from None
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ConfigError(f"{p.name}={shown(value)} has the wrong type: expected a number in "
-                          f"{p.range_text()}")
+        raise ConfigError(f'{p.name}={shown(value)} has the wrong type: expected a number in '
+                          f'{p.range_text()}')
     return value
 
 
 #: A segment's fields, checked as the parameters they stand beside.
-SEGMENT_START = Parameter("start_m", "float", 0.0, "m", "", minimum=-1.0e6, maximum=1.0e6)
-SEGMENT_RATIO = Parameter("stiffness_ratio", "float", 1.0, "", "", maximum=1000.0, **_POS)
+SEGMENT_START = Parameter('start_m', 'float', 0.0, 'm', '', minimum=-1.0e6, maximum=1.0e6)
+SEGMENT_RATIO = Parameter('stiffness_ratio', 'float', 1.0, '', '', maximum=1000.0, **_POS)
 #: Most segments of one profile: a profile is a few change points, not a sampled field.
 MAX_SEGMENTS = 1000
 
@@ -349,21 +349,21 @@ def _check_segments(p: Parameter, value: Any) -> list[dict[str, float]]:
     """``track.segments`` as ``[{start_m, stiffness_ratio}]`` of floats, start_m increasing.
     A string is read as YAML (a ROS parameter holds the flow list as text)."""
     if isinstance(value, str):
-        value = _yaml(value, f"{p.name}={shown(value)}") if value.strip() else []
+        value = _yaml(value, f'{p.name}={shown(value)}') if value.strip() else []
     if not isinstance(value, (list, tuple)) or len(value) > MAX_SEGMENTS:
-        raise ConfigError(f"{p.name}={shown(value)} is not allowed: expected {p.range_text()} "
-                          f"(at most {MAX_SEGMENTS} segments)")
+        raise ConfigError(f'{p.name}={shown(value)} is not allowed: expected {p.range_text()} '
+                          f'(at most {MAX_SEGMENTS} segments)')
     out: list[dict[str, float]] = []
     for i, seg in enumerate(value):
-        where = f"{p.name}[{i}]"
-        if not isinstance(seg, Mapping) or set(seg) != {"start_m", "stiffness_ratio"}:
-            raise ConfigError(f"{where}={shown(seg)} is not allowed: expected a mapping of "
-                              f"exactly start_m (m) and stiffness_ratio, e.g. "
-                              f"{{start_m: 40, stiffness_ratio: 8}}")
-        fields = {f.name: _check_value(replace(f, name=f"{where}.{f.name}"), seg[f.name])
+        where = f'{p.name}[{i}]'
+        if not isinstance(seg, Mapping) or set(seg) != {'start_m', 'stiffness_ratio'}:
+            raise ConfigError(f'{where}={shown(seg)} is not allowed: expected a mapping of '
+                              f'exactly start_m (m) and stiffness_ratio, e.g. '
+                              f'{{start_m: 40, stiffness_ratio: 8}}')
+        fields = {f.name: _check_value(replace(f, name=f'{where}.{f.name}'), seg[f.name])
                   for f in (SEGMENT_START, SEGMENT_RATIO)}
-        if out and fields["start_m"] <= out[-1]["start_m"]:
-            how = "overlaps" if fields["start_m"] == out[-1]["start_m"] else "is unsorted against"
+        if out and fields['start_m'] <= out[-1]['start_m']:
+            how = 'overlaps' if fields['start_m'] == out[-1]['start_m'] else 'is unsorted against'
             raise ConfigError(f"{where}.start_m={fields['start_m']:g} m {how} "
                               f"{p.name}[{i - 1}].start_m={out[-1]['start_m']:g} m: each "
                               f"segment runs to the next start, so start_m must increase")
@@ -372,29 +372,29 @@ def _check_segments(p: Parameter, value: Any) -> list[dict[str, float]]:
 
 
 def _check_value(p: Parameter, value: Any) -> Any:
-    if p.kind == "segments":
+    if p.kind == 'segments':
         return _check_segments(p, value)
-    if p.kind == "str":
+    if p.kind == 'str':
         if not isinstance(value, str) or value not in p.choices:
-            raise ConfigError(f"{p.name}={shown(value)} is not allowed: expected {p.range_text()}")
+            raise ConfigError(f'{p.name}={shown(value)} is not allowed: expected {p.range_text()}')
         return value
     value = _number(p, value)
-    if p.kind == "int":
+    if p.kind == 'int':
         if isinstance(value, float) and not value.is_integer():
-            raise ConfigError(f"{p.name}={shown(value)} must be an integer in {p.range_text()}")
+            raise ConfigError(f'{p.name}={shown(value)} must be an integer in {p.range_text()}')
         value = int(value)
     else:
         try:
             value = float(value)  # the integer trap: speed: 70 is the float 70.0
         except OverflowError:
-            raise ConfigError(f"{p.name}={shown(value)} is out of range: allowed "
-                              f"{p.range_text()}") from None
+            raise ConfigError(f'{p.name}={shown(value)} is out of range: allowed '
+                              f'{p.range_text()}') from None
         if not math.isfinite(value):
-            raise ConfigError(f"{p.name}={shown(value)} must be finite, in {p.range_text()}")
+            raise ConfigError(f'{p.name}={shown(value)} must be finite, in {p.range_text()}')
     lo_bad = p.minimum is not None and (value < p.minimum or (value == p.minimum and not p.min_inclusive))
     hi_bad = p.maximum is not None and (value > p.maximum or (value == p.maximum and not p.max_inclusive))
     if lo_bad or hi_bad:
-        raise ConfigError(f"{p.name}={shown(value)} is out of range: allowed {p.range_text()}")
+        raise ConfigError(f'{p.name}={shown(value)} is out of range: allowed {p.range_text()}')
     return value
 
 
@@ -421,8 +421,8 @@ def decay_rate(stiffness: float, flexural_rigidity: float) -> float:
 
 
 def _softest_stiffness(cfg: Mapping[str, Any]) -> float:
-    ratios = [s["stiffness_ratio"] for s in cfg["track.segments"]]
-    return cfg["foundation.stiffness"] * min(1.0, cfg["transition.stiffness_ratio"], *ratios)
+    ratios = [s['stiffness_ratio'] for s in cfg['track.segments']]
+    return cfg['foundation.stiffness'] * min(1.0, cfg['transition.stiffness_ratio'], *ratios)
 
 
 #: Element length (m) of the default mesh (60 m / 600): the one judged against when the mesh
@@ -432,32 +432,32 @@ DEFAULT_ELEMENT_LENGTH = 0.1
 
 def element_length(cfg: Mapping[str, Any]) -> float:
     """mesh.length / mesh.elements (m), or :data:`DEFAULT_ELEMENT_LENGTH` for an automatic mesh."""
-    length, elements = cfg["mesh.length"], cfg["mesh.elements"]
+    length, elements = cfg['mesh.length'], cfg['mesh.elements']
     return length / elements if length > 0 and elements > 0 else DEFAULT_ELEMENT_LENGTH
 
 
 def sampled_wavelengths(cfg: Mapping[str, Any]) -> dict[str, float]:
     """The wavelengths (m) the railhead profile in use holds, by the key that sets each: the
     sine's, the shortest of a spectrum's band, the dip's length."""
-    kind, out = cfg["irregularity.kind"], {}
-    if kind == "sine" and cfg["irregularity.amplitude"] > 0.0:
-        out["irregularity.wavelength"] = cfg["irregularity.wavelength"]
-    elif kind == "spectrum":
-        out["irregularity.min_wavelength"] = cfg["irregularity.min_wavelength"]
-    if cfg["irregularity.dip_depth"] > 0.0:
-        out["irregularity.dip_length"] = cfg["irregularity.dip_length"]
+    kind, out = cfg['irregularity.kind'], {}
+    if kind == 'sine' and cfg['irregularity.amplitude'] > 0.0:
+        out['irregularity.wavelength'] = cfg['irregularity.wavelength']
+    elif kind == 'spectrum':
+        out['irregularity.min_wavelength'] = cfg['irregularity.min_wavelength']
+    if cfg['irregularity.dip_depth'] > 0.0:
+        out['irregularity.dip_length'] = cfg['irregularity.dip_length']
     return out
 
 
 def _stepped(cfg: Mapping[str, Any]) -> bool:
     """True when the foundation changes along the track (a transition or segments)."""
-    return cfg["transition.stiffness_ratio"] != 1.0 or bool(cfg["track.segments"])
+    return cfg['transition.stiffness_ratio'] != 1.0 or bool(cfg['track.segments'])
 
 
 def _check_track(cfg: Mapping[str, Any]) -> None:
     """One stiffness profile: the segments or the two-segment shorthand, not both."""
-    ratio = cfg["transition.stiffness_ratio"]
-    if cfg["track.segments"] and ratio != 1.0:
+    ratio = cfg['transition.stiffness_ratio']
+    if cfg['track.segments'] and ratio != 1.0:
         raise ConfigError(f"track.segments={shown(cfg['track.segments'])} and "
                           f"transition.stiffness_ratio={ratio:g} are two stiffness profiles at "
                           f"once: give the segments alone (transition.stiffness_ratio=1) or the "
@@ -466,23 +466,23 @@ def _check_track(cfg: Mapping[str, Any]) -> None:
 
 def _check_irregularity(cfg: Mapping[str, Any]) -> None:
     """A band of positive width; no wavelength in use shorter than two elements."""
-    lo, hi = cfg["irregularity.min_wavelength"], cfg["irregularity.max_wavelength"]
+    lo, hi = cfg['irregularity.min_wavelength'], cfg['irregularity.max_wavelength']
     if lo >= hi:
-        raise ConfigError(f"irregularity.min_wavelength={lo:g} m is not below "
-                          f"irregularity.max_wavelength={hi:g} m: the band of a random profile "
-                          f"needs min_wavelength < max_wavelength")
+        raise ConfigError(f'irregularity.min_wavelength={lo:g} m is not below '
+                          f'irregularity.max_wavelength={hi:g} m: the band of a random profile '
+                          f'needs min_wavelength < max_wavelength')
     element = element_length(cfg)
     for key, wavelength in sampled_wavelengths(cfg).items():
         if wavelength < 2.0 * element:
-            raise ConfigError(f"{key}={wavelength:g} m is shorter than two elements (element "
-                              f"length {element:.4g} m) and the mesh cannot carry it: allowed "
-                              f"{key} >= {2.0 * element:.4g} m, or a finer mesh")
+            raise ConfigError(f'{key}={wavelength:g} m is shorter than two elements (element '
+                              f'length {element:.4g} m) and the mesh cannot carry it: allowed '
+                              f'{key} >= {2.0 * element:.4g} m, or a finer mesh')
 
 
 def _check_speed(cfg: Mapping[str, Any]) -> None:
-    v_cr = critical_speed(_softest_stiffness(cfg), cfg["rail.flexural_rigidity"],
-                          cfg["rail.mass_per_length"])
-    if cfg["vehicle.speed"] >= v_cr:
+    v_cr = critical_speed(_softest_stiffness(cfg), cfg['rail.flexural_rigidity'],
+                          cfg['rail.mass_per_length'])
+    if cfg['vehicle.speed'] >= v_cr:
         raise ConfigError(f"vehicle.speed={cfg['vehicle.speed']!r} is out of range: allowed "
                           f"(0, {v_cr:.6g}) m/s, below the critical speed (4 k EI / m^2)^(1/4) "
                           f"of the softer track part")
@@ -492,20 +492,20 @@ def _check_mesh(cfg: Mapping[str, Any]) -> None:
     from .layout import wheel_offsets   # layout raises this module's ConfigError
     if len(wheel_offsets(cfg)) > 1:
         return      # several wheels: layout.check_mesh, beta * margin >= 14 beyond the outer wheels
-    if cfg["mesh.elements"] % 2:
+    if cfg['mesh.elements'] % 2:
         raise ConfigError(f"mesh.elements={cfg['mesh.elements']!r} must be even so that the "
                           f"load sits on the middle node: allowed even integers in "
                           f"{SCHEMA['mesh.elements'].range_text()}")
-    beta = decay_rate(_softest_stiffness(cfg), cfg["rail.flexural_rigidity"])
-    length = cfg["mesh.length"]
+    beta = decay_rate(_softest_stiffness(cfg), cfg['rail.flexural_rigidity'])
+    length = cfg['mesh.length']
     if beta * length / 2.0 < MIN_DECAY_HALF_LENGTH:
         raise ConfigError(
-            f"mesh.length={length!r} m is too short: the clamped ends must lie where the "
-            f"deflection e^(-beta L/2) has died out, beta L/2 >= {MIN_DECAY_HALF_LENGTH:g} with "
-            f"beta = (k/4EI)^(1/4) = {beta:.4g} 1/m on the softer foundation k = "
-            f"{_softest_stiffness(cfg):.4g} N/m^2, here "
-            f"{beta * length / 2.0:.3g}: allowed mesh.length >= "
-            f"{2.0 * MIN_DECAY_HALF_LENGTH / beta:.4g} m")
+            f'mesh.length={length!r} m is too short: the clamped ends must lie where the '
+            f'deflection e^(-beta L/2) has died out, beta L/2 >= {MIN_DECAY_HALF_LENGTH:g} with '
+            f'beta = (k/4EI)^(1/4) = {beta:.4g} 1/m on the softer foundation k = '
+            f'{_softest_stiffness(cfg):.4g} N/m^2, here '
+            f'{beta * length / 2.0:.3g}: allowed mesh.length >= '
+            f'{2.0 * MIN_DECAY_HALF_LENGTH / beta:.4g} m')
 
 
 def _check_time_step(cfg: Mapping[str, Any]) -> None:
@@ -514,31 +514,31 @@ def _check_time_step(cfg: Mapping[str, Any]) -> None:
     :data:`MIN_STEPS_PER_WAVELENGTH` steps per wavelength. A smooth uniform track has nothing
     to sample: its moving-frame steady state holds at any Δt (test_model_analytic: within 1 %
     at 350 m/s, 0.175 m per step)."""
-    v, dt, waves = cfg["vehicle.speed"], cfg["solver.dt"], sampled_wavelengths(cfg)
+    v, dt, waves = cfg['vehicle.speed'], cfg['solver.dt'], sampled_wavelengths(cfg)
     rough = bool(waves)
     if not rough and not _stepped(cfg):
         return
-    key, wavelength = min(waves.items(), key=lambda kv: kv[1], default=("", math.inf))
+    key, wavelength = min(waves.items(), key=lambda kv: kv[1], default=('', math.inf))
     element = element_length(cfg)
     dt_max = min(element, wavelength / MIN_STEPS_PER_WAVELENGTH) / v
     if dt <= dt_max * (1.0 + 1e-12):
         return
     if v * dt > element:
-        why = (f"the wheel moves v dt = {v * dt:.4g} m per step, more than one element "
-               f"(mesh.length/mesh.elements = {element:.4g} m)")
+        why = (f'the wheel moves v dt = {v * dt:.4g} m per step, more than one element '
+               f'(mesh.length/mesh.elements = {element:.4g} m)')
     else:
-        why = (f"{wavelength / (v * dt):.3g} steps per irregularity wavelength "
-               f"({key}={wavelength:g} m), fewer than {MIN_STEPS_PER_WAVELENGTH}")
-    what = "an irregularity" if rough else "a transition"
-    raise ConfigError(f"solver.dt={dt!r} s is too large at vehicle.speed={v:g} m/s with {what}: "
-                      f"{why}; the moving transition and the irregularity are sampled once per "
-                      f"step: allowed solver.dt <= {dt_max:.4g} s at this speed (or "
-                      f"vehicle.speed <= {v * dt_max / dt:.4g} m/s at this step)")
+        why = (f'{wavelength / (v * dt):.3g} steps per irregularity wavelength '
+               f'({key}={wavelength:g} m), fewer than {MIN_STEPS_PER_WAVELENGTH}')
+    what = 'an irregularity' if rough else 'a transition'
+    raise ConfigError(f'solver.dt={dt!r} s is too large at vehicle.speed={v:g} m/s with {what}: '
+                      f'{why}; the moving transition and the irregularity are sampled once per '
+                      f'step: allowed solver.dt <= {dt_max:.4g} s at this speed (or '
+                      f'vehicle.speed <= {v * dt_max / dt:.4g} m/s at this step)')
 
 
 def run_steps(config: Mapping[str, Any]) -> float:
     """Time steps of a run at constant speed: solver.distance / (vehicle.speed * solver.dt)."""
-    return config["solver.distance"] / (config["vehicle.speed"] * config["solver.dt"])
+    return config['solver.distance'] / (config['vehicle.speed'] * config['solver.dt'])
 
 
 def _check_step_count(cfg: Mapping[str, Any]) -> None:
@@ -551,9 +551,9 @@ def _check_step_count(cfg: Mapping[str, Any]) -> None:
 
 
 def _warn_transition_out_of_reach(cfg: Mapping[str, Any]) -> None:
-    front = cfg["solver.distance"] + cfg["mesh.length"] / 2.0
-    endless = cfg["solver.distance"] == 0.0   # an endless run reaches every transition
-    if not endless and cfg["transition.stiffness_ratio"] != 1.0 and cfg["transition.position"] > front:
+    front = cfg['solver.distance'] + cfg['mesh.length'] / 2.0
+    endless = cfg['solver.distance'] == 0.0   # an endless run reaches every transition
+    if not endless and cfg['transition.stiffness_ratio'] != 1.0 and cfg['transition.position'] > front:
         warnings.warn(f"transition.stiffness_ratio={cfg['transition.stiffness_ratio']:g} has no "
                       f"effect: transition.position={cfg['transition.position']:g} m lies beyond "
                       f"the mesh front at the end of the run (solver.distance + mesh.length/2 = "
@@ -584,20 +584,20 @@ def check_run(config: Mapping[str, Any]) -> None:
     ConfigWarning
         When the sustained window covers the whole analysis window: every episode is class S.
     """
-    if config["solver.distance"] == 0.0:
+    if config['solver.distance'] == 0.0:
         raise ConfigError("solver.distance=0 is an endless run (sim_node's default), which never "
                           "ends and so has no result to analyse: a study run needs "
                           "solver.distance > 0 m")
     _check_step_count(config)
     layout = analysis_layout(config)
-    if config["solver.distance"] <= layout["window_start"]:
+    if config['solver.distance'] <= layout['window_start']:
         raise ConfigError(
             f"solver.distance={config['solver.distance']:g} m ends before the analysis window "
             f"starts at {layout['window_start']:g} m (analysis.window_reference="
             f"{config['analysis.window_reference']}, analysis.window_offset="
             f"{config['analysis.window_offset']:g} m): allowed solver.distance > "
             f"{layout['window_start']:g} m")
-    if layout["window_end"] - layout["window_start"] <= layout["sustained_window"]:
+    if layout['window_end'] - layout['window_start'] <= layout['sustained_window']:
         warnings.warn(f"analysis.sustained_window={layout['sustained_window']:g} m covers the "
                       f"whole analysis window ({layout['window_start']:g} to "
                       f"{layout['window_end']:g} m): every counted episode will be class S",
@@ -608,12 +608,12 @@ def _unknown_key(key: Any, value: Any) -> str:
     """The message for an unknown key: the closest known key, and the keys of its section
     (or the sections), short enough for one line however large the schema grows."""
     close = difflib.get_close_matches(str(key), SCHEMA, n=1)
-    hint = f"did you mean {close[0]}? " if close else ""
-    section = str(key).partition(".")[0] + "."
+    hint = f'did you mean {close[0]}? ' if close else ''
+    section = str(key).partition('.')[0] + '.'
     same = [k for k in SCHEMA if k.startswith(section)]
-    groups = dict.fromkeys(k.partition(".")[0] + ".*" if "." in k else k for k in SCHEMA)
-    allowed = ", ".join(same) if same else ", ".join(groups)
-    return f"unknown parameter {clip(key)}={shown(value)}: {hint}allowed keys are {allowed}"
+    groups = dict.fromkeys(k.partition('.')[0] + '.*' if '.' in k else k for k in SCHEMA)
+    allowed = ', '.join(same) if same else ', '.join(groups)
+    return f'unknown parameter {clip(key)}={shown(value)}: {hint}allowed keys are {allowed}'
 
 
 def validate(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -645,13 +645,13 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     return cfg
 
 
-def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     """Flatten nested mappings into dotted keys (``{"a": {"b": 1}} -> {"a.b": 1}``)."""
     flat: dict[str, Any] = {}
     for key, value in tree.items():
-        name = f"{prefix}{key}"
+        name = f'{prefix}{key}'
         if isinstance(value, Mapping):
-            flat.update(flatten(value, name + "."))
+            flat.update(flatten(value, name + '.'))
         else:
             flat[name] = value
     return flat
@@ -659,18 +659,18 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def parse_override(text: str) -> tuple[str, Any]:
     """Parse ``KEY=VALUE``; the value is read as YAML (``90``, ``1e7``, ``hertz``, ``.nan``)."""
-    key, sep, raw = text.partition("=")
+    key, sep, raw = text.partition('=')
     if not sep or not key.strip():
-        raise ConfigError(f"override {shown(text)} is not of the form KEY=VALUE")
-    return key.strip(), _yaml(raw, f"override {shown(text)}") if raw.strip() else raw
+        raise ConfigError(f'override {shown(text)} is not of the form KEY=VALUE')
+    return key.strip(), _yaml(raw, f'override {shown(text)}') if raw.strip() else raw
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Read a flat or nested YAML parameter file into flat dotted keys (not validated)."""
     tree = load_yaml(path) or {}
     if not isinstance(tree, Mapping):
-        raise ConfigError(f"{path}: expected a mapping of parameters at the top level, "
-                          f"found {type(tree).__name__} {shown(tree)}")
+        raise ConfigError(f'{path}: expected a mapping of parameters at the top level, '
+                          f'found {type(tree).__name__} {shown(tree)}')
     return flatten(tree)
 
 
@@ -691,11 +691,11 @@ def load_config(path: str | Path | None = None,
 
 def analysis_layout(config: Mapping[str, Any]) -> dict[str, float]:
     """Analysis window of a run: ``window_start``, ``window_end`` and ``sustained_window`` (m)."""
-    origin = config["transition.position"] if config["analysis.window_reference"] == "transition" else 0.0
+    origin = config['transition.position'] if config['analysis.window_reference'] == 'transition' else 0.0
     return {
-        "window_start": origin + config["analysis.window_offset"],
-        "window_end": config["solver.distance"],
-        "sustained_window": config["analysis.sustained_window"],
+        'window_start': origin + config['analysis.window_offset'],
+        'window_end': config['solver.distance'],
+        'sustained_window': config['analysis.sustained_window'],
     }
 
 
@@ -718,9 +718,9 @@ class GridSpec:
         keys = list(self.axes)
         for idx in itertools.product(*(range(len(v)) for v in self.axes.values())):
             cell = {k: self.axes[k][i] for k, i in zip(keys, idx)}
-            if "duration" in self.run and "vehicle.speed" in {**self.config, **cell}:
-                speed = cell.get("vehicle.speed", self.config["vehicle.speed"])
-                cell["solver.distance"] = speed * self.run["duration"]
+            if 'duration' in self.run and 'vehicle.speed' in {**self.config, **cell}:
+                speed = cell.get('vehicle.speed', self.config['vehicle.speed'])
+                cell['solver.distance'] = speed * self.run['duration']
             yield idx, validate({**self.config, **cell})
 
 
@@ -728,12 +728,12 @@ def load_grid(path: str | Path) -> GridSpec:
     """Read a grid file: base parameter file (relative to it), overrides, axes, run layout."""
     path = Path(path)
     tree = load_yaml(path)
-    if not isinstance(tree, Mapping) or not isinstance(tree.get("grid"), Mapping):
+    if not isinstance(tree, Mapping) or not isinstance(tree.get('grid'), Mapping):
         raise ConfigError(f"{path}: not a grid file: expected a 'grid' mapping of axes")
-    base = read_yaml(path.parent / tree["base"]) if tree.get("base") else {}
-    config = validate({**base, **flatten(tree.get("config", {}))})
-    axes = dict(tree["grid"])
+    base = read_yaml(path.parent / tree['base']) if tree.get('base') else {}
+    config = validate({**base, **flatten(tree.get('config', {}))})
+    axes = dict(tree['grid'])
     for key in axes:
         if key not in SCHEMA:
-            raise ConfigError(f"{path}: unknown grid parameter {key!r}")
-    return GridSpec(config, axes, dict(tree.get("run", {})))
+            raise ConfigError(f'{path}: unknown grid parameter {key!r}')
+    return GridSpec(config, axes, dict(tree.get('run', {})))

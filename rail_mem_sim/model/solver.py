@@ -64,7 +64,7 @@ class StepBatch:
         """From the kernel's ``(9, steps)`` records (rows in field order) and the per-wheel
         ``(6, steps, wheels)`` records (rows: the ``wheel_*`` fields in order)."""
         rows = [*out, *wheel_out]
-        return cls(**{f.name: (rows[k] != 0.0 if f.name.endswith("in_contact") else rows[k].copy())
+        return cls(**{f.name: (rows[k] != 0.0 if f.name.endswith('in_contact') else rows[k].copy())
                       for k, f in enumerate(fields(cls))})
 
 
@@ -87,16 +87,16 @@ class TrackVehicleModel:
         under the static wheel loads at the initial speed, vehicle in static equilibrium on
         it, at travel s = 0."""
         cfg = self.config
-        self.newmark = NewmarkConstants(cfg["solver.dt"])
+        self.newmark = NewmarkConstants(cfg['solver.dt'])
         self.rail = MovingElementRail(cfg, self.newmark)
         self.vehicle = build_vehicle(cfg, self.newmark)
-        self.moving_force = cfg["vehicle.model"] == "moving_force"
+        self.moving_force = cfg['vehicle.model'] == 'moving_force'
         self.wheel_offsets = wheel_offsets(cfg)
         self.static_loads = self.vehicle.static_loads.copy()
         self.static_load = float(self.static_loads[0])
-        self.hertz = hertz_constant(cfg["contact.young_modulus"], cfg["contact.poisson_ratio"],
-                                    cfg["contact.wheel_radius"], cfg["contact.rail_radius"])
-        self.linear = cfg["contact.model"] == "linear"
+        self.hertz = hertz_constant(cfg['contact.young_modulus'], cfg['contact.poisson_ratio'],
+                                    cfg['contact.wheel_radius'], cfg['contact.rail_radius'])
+        self.linear = cfg['contact.model'] == 'linear'
         self.contact_stiffnesses = np.array([linear_constant(self.hertz, w) for w in self.static_loads])
         self.contact_stiffness = float(self.contact_stiffnesses[0])
         self._spec, self._terms = railhead_from_config(cfg)
@@ -104,11 +104,11 @@ class TrackVehicleModel:
         self._wheels[:, kernel.W_OFFSET] = self.wheel_offsets
         self._wheels[:, kernel.W_CONSTANT] = self.contact_stiffnesses if self.linear else self.hertz
         self._wheels[:, kernel.W_STATIC_LOAD] = self.static_loads
-        self.stiffness_ratio = cfg["transition.stiffness_ratio"]
+        self.stiffness_ratio = cfg['transition.stiffness_ratio']
         self._par = self._parameters()
         self._state = np.zeros(kernel.N_STATE)
-        self._state[[kernel.T_SPEED, kernel.T_TARGET]] = cfg["vehicle.speed"]
-        self._state[kernel.T_AMPLITUDE] = cfg["irregularity.amplitude"]
+        self._state[[kernel.T_SPEED, kernel.T_TARGET]] = cfg['vehicle.speed']
+        self._state[kernel.T_AMPLITUDE] = cfg['irregularity.amplitude']
         self.wheel_episodes = WheelEpisodes(self.wheel_offsets)
         self.episodes = self.wheel_episodes.trackers[0]      # the leading wheel's
         self.steps = 0
@@ -122,10 +122,10 @@ class TrackVehicleModel:
         values = {kernel.P_DT: nm.dt, kernel.P_CV: nm.c_v, kernel.P_MASS_SCALE: nm.mass_scale,
                   kernel.P_DAMPING_SCALE: nm.damping_scale, kernel.P_REAR: rail.nodes[0],
                   kernel.P_LENGTH: rail.element_length,
-                  kernel.P_MAX_ACCEL: cfg["vehicle.max_acceleration"],
-                  kernel.P_DISTANCE: cfg["solver.distance"] or math.inf,   # 0: endless
-                  kernel.P_WAVELENGTH: cfg["irregularity.wavelength"],
-                  kernel.P_RAMP: cfg["irregularity.ramp_length"], kernel.P_HERTZ: self.hertz,
+                  kernel.P_MAX_ACCEL: cfg['vehicle.max_acceleration'],
+                  kernel.P_DISTANCE: cfg['solver.distance'] or math.inf,   # 0: endless
+                  kernel.P_WAVELENGTH: cfg['irregularity.wavelength'],
+                  kernel.P_RAMP: cfg['irregularity.ramp_length'], kernel.P_HERTZ: self.hertz,
                   kernel.P_LINEAR: self.contact_stiffness, kernel.P_STATIC_LOAD: self.static_load,
                   kernel.P_LAW: law}
         par = np.zeros(kernel.N_PAR)
@@ -155,48 +155,48 @@ class TrackVehicleModel:
     # -- run-time changes -----------------------------------------------------------------
     def _speed_limit(self, ratio: float) -> float:
         cfg = self.config
-        k = min(cfg["foundation.stiffness"] * min(1.0, ratio), self.profile.stiffness.min())
-        return critical_speed(k, cfg["rail.flexural_rigidity"], cfg["rail.mass_per_length"])
+        k = min(cfg['foundation.stiffness'] * min(1.0, ratio), self.profile.stiffness.min())
+        return critical_speed(k, cfg['rail.flexural_rigidity'], cfg['rail.mass_per_length'])
 
     def set_target_speed(self, speed: float) -> None:
         """Ramp to ``speed`` (m/s) at ``vehicle.max_acceleration``; must be in (0, v_cr)."""
         v_cr = self._speed_limit(self.stiffness_ratio)
         if not (math.isfinite(speed) and 0.0 < speed < v_cr):
-            raise ConfigError(f"vehicle.speed={speed!r} is out of range: allowed (0, {v_cr:.6g}) m/s")
+            raise ConfigError(f'vehicle.speed={speed!r} is out of range: allowed (0, {v_cr:.6g}) m/s')
         self._state[kernel.T_TARGET] = float(speed)
 
     def set_stiffness_ratio(self, ratio: float) -> None:
         """Change k2/k1 beyond the transition now (rebuilds the matrices). Works on the
         two-segment shorthand (``transition.*``), not on ``track.segments``."""
-        if self.config.get("track.segments"):
-            raise ConfigError(f"transition.stiffness_ratio={ratio!r} cannot be set at run time on a "
-                              f"track.segments profile: the run-time change works on the "
-                              f"two-segment shorthand transition.position/transition.stiffness_ratio")
-        cfg = dict(self.config, **{"transition.stiffness_ratio": ratio,
-                                   "vehicle.speed": max(self.speed, self.target_speed)})
-        self.stiffness_ratio = validate(cfg)["transition.stiffness_ratio"]
+        if self.config.get('track.segments'):
+            raise ConfigError(f'transition.stiffness_ratio={ratio!r} cannot be set at run time on a '
+                              f'track.segments profile: the run-time change works on the '
+                              f'two-segment shorthand transition.position/transition.stiffness_ratio')
+        cfg = dict(self.config, **{'transition.stiffness_ratio': ratio,
+                                   'vehicle.speed': max(self.speed, self.target_speed)})
+        self.stiffness_ratio = validate(cfg)['transition.stiffness_ratio']
         self._configure()
 
     def set_irregularity_amplitude(self, amplitude: float) -> None:
         """Change the irregularity amplitude a (m) from the next step on."""
-        cfg = dict(self.config, **{"irregularity.amplitude": amplitude})
-        self._state[kernel.T_AMPLITUDE] = validate(cfg)["irregularity.amplitude"]
+        cfg = dict(self.config, **{'irregularity.amplitude': amplitude})
+        self._state[kernel.T_AMPLITUDE] = validate(cfg)['irregularity.amplitude']
 
     # -- read-out -------------------------------------------------------------------------
-    time = property(lambda self: float(self._state[kernel.T_TIME]), doc="Time (s).")
+    time = property(lambda self: float(self._state[kernel.T_TIME]), doc='Time (s).')
     position = property(lambda self: float(self._state[kernel.T_POSITION]),
-                        doc="Contact position s (m from the start of travel).")
-    speed = property(lambda self: float(self._state[kernel.T_SPEED]), doc="Speed (m/s).")
+                        doc='Contact position s (m from the start of travel).')
+    speed = property(lambda self: float(self._state[kernel.T_SPEED]), doc='Speed (m/s).')
     acceleration = property(lambda self: float(self._state[kernel.T_ACCEL]),
-                            doc="Acceleration over the last step (m/s^2).")
+                            doc='Acceleration over the last step (m/s^2).')
     target_speed = property(lambda self: float(self._state[kernel.T_TARGET]),
-                            doc="Speed the ramp heads for (m/s).")
+                            doc='Speed the ramp heads for (m/s).')
     irregularity_amplitude = property(lambda self: float(self._state[kernel.T_AMPLITUDE]),
-                                      doc="Irregularity amplitude a (m).")
+                                      doc='Irregularity amplitude a (m).')
     contact_force = property(lambda self: float(self._state[kernel.T_FORCE]),
-                             doc="Contact force of the last step (N, >= 0 for Hertz).")
+                             doc='Contact force of the last step (N, >= 0 for Hertz).')
     indentation = property(lambda self: float(self._state[kernel.T_DELTA]),
-                           doc="Indentation of the last step (m, compression +).")
+                           doc='Indentation of the last step (m, compression +).')
 
     @property
     def wheel_count(self) -> int:
@@ -216,7 +216,7 @@ class TrackVehicleModel:
     @property
     def finished(self) -> bool:
         """True once the contact point has travelled ``solver.distance`` (never if it is 0)."""
-        distance = self.config["solver.distance"]
+        distance = self.config['solver.distance']
         return distance > 0.0 and self.position >= distance - 1e-9
 
     @property
@@ -266,9 +266,9 @@ class TrackVehicleModel:
         batch = StepBatch.from_records(out[:, :done], wheel_out[:, :done])
         self.wheel_episodes.update(batch.position, batch.wheel_in_contact, batch.time)
         if bad == kernel.NOT_CONVERGED:
-            raise RuntimeError(f"the coupled contact solve of {self.wheel_count} wheels did not "
-                               f"converge in {MAX_SWEEPS} sweeps at t = {self.time:.6g} s")
+            raise RuntimeError(f'the coupled contact solve of {self.wheel_count} wheels did not '
+                               f'converge in {MAX_SWEEPS} sweeps at t = {self.time:.6g} s')
         if bad >= 0:
-            raise np.linalg.LinAlgError(f"zero pivot in column {bad} of the effective matrix "
-                                        f"at t = {self.time:.6g} s")
+            raise np.linalg.LinAlgError(f'zero pivot in column {bad} of the effective matrix '
+                                        f'at t = {self.time:.6g} s')
         return batch

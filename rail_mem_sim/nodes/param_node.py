@@ -78,8 +78,9 @@ class ParamNode(Node):
     def wait_for_sim(self) -> None:
         """Block until sim_node's services and status topic are up."""
         self.get_logger().info(f'waiting up to {self.wait_s:g} s for {self.target}')
-        ready = lambda: (self.params.services_are_ready() and self.reset_client.service_is_ready()
-                         and self.pause_client.service_is_ready() and self.status is not None)
+        def ready() -> bool:
+            return (self.params.services_are_ready() and self.reset_client.service_is_ready()
+                    and self.pause_client.service_is_ready() and self.status is not None)
         try:
             self._spin_until(ready, self.wait_s, f'{self.target} (is it running, same ROS_DOMAIN_ID?)',
                              EXIT_NO_SIM)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")
+matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 from scipy.signal import welch  # noqa: E402
@@ -32,25 +32,25 @@ def welch_density(x: np.ndarray, height: np.ndarray) -> tuple[np.ndarray, np.nda
 
 def plot_railhead_profile(x: np.ndarray, height: np.ndarray, path: str | Path,
                           target: tuple[np.ndarray, np.ndarray] | None = None,
-                          title: str = "Railhead profile") -> Path:
+                          title: str = 'Railhead profile') -> Path:
     """Two panels: the height (mm, up +) against x (m), and its Welch PSD beside ``target``
     ``(Omega, S)`` (the spectrum the profile was drawn from; None for a sine or none)."""
     fig, (left, right) = plt.subplots(1, 2, figsize=(12.0, 4.5), constrained_layout=True)
     fig.suptitle(title)
     left.plot(x, 1e3 * np.asarray(height), lw=0.7)
-    left.set_xlabel("x (m)")
-    left.set_ylabel("railhead height (mm, up +)")
+    left.set_xlabel('x (m)')
+    left.set_ylabel('railhead height (mm, up +)')
     omega, density = welch_density(np.asarray(x), np.asarray(height))
     shown = density > 0.0
-    right.loglog(omega[shown], density[shown], lw=0.8, label="Welch estimate of the profile")
+    right.loglog(omega[shown], density[shown], lw=0.8, label='Welch estimate of the profile')
     if target is not None:
-        right.loglog(*target, "k--", lw=1.2, label="target S(Omega)")
+        right.loglog(*target, 'k--', lw=1.2, label='target S(Omega)')
         right.set_ylim(bottom=1e-3 * float(np.min(target[1])))   # not the leakage outside the band
-    right.set_xlabel("Omega = 2 pi / lambda (rad/m)")
-    right.set_ylabel("one-sided PSD (m^2/(rad/m))")
+    right.set_xlabel('Omega = 2 pi / lambda (rad/m)')
+    right.set_ylabel('one-sided PSD (m^2/(rad/m))')
     right.legend()
     for ax in (left, right):
-        ax.grid(True, which="both", alpha=0.3)
+        ax.grid(True, which='both', alpha=0.3)
     path = Path(path)
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
