@@ -133,7 +133,8 @@ class SimNode(Node):
         self.add_post_set_parameters_callback(self._apply_change)
         self._publish_run_info('start')
         self.get_logger().info(
-            f'MEM model ready: {self.config["mesh.elements"]} elements, dt {self.config["solver.dt"]} s, '
+            f'MEM model ready: {self.model.rail.elements} elements over {self.model.rail.length:g} m, '
+            f'{self.model.wheel_count} wheel(s), dt {self.config["solver.dt"]} s, '
             f'speed {self.config["vehicle.speed"]} m/s, {self.rate_hz:g} Hz, '
             f'real-time factor {self.pacer.rtf:g}' + (' (paused)' if self.paused else ''))
 
