@@ -86,12 +86,9 @@ def _cell_text(cell: Mapping[str, Any]) -> str:
     return text if is_match(cell) or cell['paper_class'] is None else f'**{text}**'
 
 
-def to_markdown(cells: Sequence[Mapping[str, Any]], column: str) -> str:
-    """The paper's layout: a row per amplitude, a column per value of ``column``.
-
-    Each entry reads ``model / paper (DAF)``; a mismatch is set in bold. The last line gives
-    the match count.
-    """
+def _layout(cells: Sequence[Mapping[str, Any]], column: str, entry) -> list[str]:
+    """The paper's layout: a row per amplitude, a column per value of ``column``; each cell's
+    text from ``entry(cell)``."""
     amplitudes = sorted({c['amplitude_m'] for c in cells})
     values = sorted({c[column] for c in cells})
     by_case = {(c['amplitude_m'], c[column]): c for c in cells}
@@ -99,8 +96,18 @@ def to_markdown(cells: Sequence[Mapping[str, Any]], column: str) -> str:
     lines = ['| amplitude | ' + ' | '.join(label(v) for v in values) + ' |',
              '|---' * (len(values) + 1) + '|']
     for a in amplitudes:
-        entries = [_cell_text(by_case[a, v]) if (a, v) in by_case else '' for v in values]
+        entries = [entry(by_case[a, v]) if (a, v) in by_case else '' for v in values]
         lines.append(f'| {a * 1e3:g} mm | ' + ' | '.join(entries) + ' |')
+    return lines
+
+
+def to_markdown(cells: Sequence[Mapping[str, Any]], column: str) -> str:
+    """The paper's layout: a row per amplitude, a column per value of ``column``.
+
+    Each entry reads ``model / paper (DAF)``; a mismatch is set in bold. The last line gives
+    the match count.
+    """
+    lines = _layout(cells, column, _cell_text)
     matches, total = match_count(cells)
     lines.append('')
     lines.append(f'Entries: model class / paper class (model DAF); bold = mismatch. '
@@ -116,16 +123,8 @@ def wheel_count(cells: Sequence[Mapping[str, Any]]) -> int:
 def to_markdown_wheels(cells: Sequence[Mapping[str, Any]], column: str) -> str:
     """The paper's layout with every wheel: each entry lists ``class (DAF)`` per wheel, leading
     wheel first, and a legend names the wheels by their offset behind the leading one."""
-    amplitudes = sorted({c['amplitude_m'] for c in cells})
-    values = sorted({c[column] for c in cells})
-    by_case = {(c['amplitude_m'], c[column]): c for c in cells}
-    label = COLUMN_LABELS[column]
-    lines = ['| amplitude | ' + ' | '.join(label(v) for v in values) + ' |',
-             '|---' * (len(values) + 1) + '|']
-    for a in amplitudes:
-        entries = [' · '.join(f"{w['jump_class']} ({w['daf']:.2f})" for w in by_case[a, v]['wheels'])
-                   if (a, v) in by_case else '' for v in values]
-        lines.append(f'| {a * 1e3:g} mm | ' + ' | '.join(entries) + ' |')
+    lines = _layout(cells, column, lambda cell: ' · '.join(
+        f"{w['jump_class']} ({w['daf']:.2f})" for w in cell['wheels']))
     offsets = next((c['wheels'] for c in cells if c.get('wheels')), [])
     legend = ', '.join(f"w{i + 1} at r = {w['offset_m']:g} m" for i, w in enumerate(offsets))
     lines += ['', f'Entries per wheel, leading first: class (DAF). Wheels: {legend}.']
