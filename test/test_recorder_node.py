@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
@@ -203,12 +204,13 @@ def test_existing_bag_path_is_refused(tmp_path):
 
 
 @pytest.mark.filterwarnings('ignore::DeprecationWarning')
-def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path):
+@pytest.mark.parametrize('vehicle', ['sprung_mass', 'half_car'])
+def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path, vehicle):
     pytest.importorskip('rail_mem_sim.nodes.sim_node')
     from rail_mem_sim.study.runner import simulate
     from rail_mem_sim.model.params import load_config
     overrides = {'solver.distance': 55.0, 'transition.stiffness_ratio': 4.0,
-                 'irregularity.amplitude': 5e-4}
+                 'irregularity.amplitude': 5e-4, 'vehicle.model': vehicle}
     bag = tmp_path / 'bag'
     recorder = start_recorder(bag)
     wait_ready(recorder)
@@ -225,10 +227,17 @@ def test_recording_of_sim_node_reproduces_the_direct_study(tmp_path):
     assert code == 0, err
     runs = analyze_bag(bag)
     assert [r.complete for r in runs] == [True]
-    direct, _ = simulate(load_config(None, overrides), ('position', 'contact_force'))
+    direct, _ = simulate(load_config(None, overrides), ('position', 'contact_force', 'wheel_contact_force'))
     assert runs[0].summary['jump_class'] == direct.summary['jump_class']
     assert runs[0].summary['daf'] == direct.summary['daf']
     assert list(runs[0].arrays['contact_force']) == list(direct.arrays['contact_force'])
+    # every wheel, bit for bit: its forces and its own summary
+    assert np.array_equal(runs[0].arrays['wheel_contact_force'], direct.arrays['wheel_contact_force'])
+    for recorded, studied in zip(runs[0].summary['wheels'], direct.summary['wheels'], strict=True):
+        # the study's JSON writes a DAF of a wheel that never reached the window as null
+        np.testing.assert_equal((recorded['offset_m'], recorded['jump_class'], recorded['daf']),
+                                (studied['offset_m'], studied['jump_class'],
+                                 np.nan if studied['daf'] is None else studied['daf']))
     first, _ = counts_anyreader(bag)
     second, _ = counts_mcap(bag)
     assert first == second and first['/contact/state'] >= 1

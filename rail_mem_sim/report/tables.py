@@ -80,8 +80,13 @@ def to_csv(cells: Sequence[Mapping[str, Any]]) -> str:
     return out.getvalue()
 
 
+def _daf(value: float | None) -> str:
+    """A DAF to two decimals; '–' where the run never reached its analysis window."""
+    return '–' if value is None or value != value else f'{value:.2f}'
+
+
 def _cell_text(cell: Mapping[str, Any]) -> str:
-    text = f"{cell['jump_class']} / {cell['paper_class'] or '–'} ({cell['daf']:.2f})"
+    text = f"{cell['jump_class']} / {cell['paper_class'] or '–'} ({_daf(cell['daf'])})"
     # Bold marks a published cell the model does not reproduce.
     return text if is_match(cell) or cell['paper_class'] is None else f'**{text}**'
 
@@ -124,7 +129,7 @@ def to_markdown_wheels(cells: Sequence[Mapping[str, Any]], column: str) -> str:
     """The paper's layout with every wheel: each entry lists ``class (DAF)`` per wheel, leading
     wheel first, and a legend names the wheels by their offset behind the leading one."""
     lines = _layout(cells, column, lambda cell: ' · '.join(
-        f"{w['jump_class']} ({w['daf']:.2f})" for w in cell['wheels']))
+        f"{w['jump_class']} ({_daf(w['daf'])})" for w in cell['wheels']))
     offsets = next((c['wheels'] for c in cells if c.get('wheels')), [])
     legend = ', '.join(f"w{i + 1} at r = {w['offset_m']:g} m" for i, w in enumerate(offsets))
     lines += ['', f'Entries per wheel, leading first: class (DAF). Wheels: {legend}.']
