@@ -1,6 +1,7 @@
 """Compile the model's numba kernels once into the cache (NUMBA_CACHE_DIR), so that the nodes
 and tests started next load them in seconds instead of each compiling them. numba keys its
 cache by the source folder, so a new checkout compiles once; a warm cache returns at once."""
+import sys
 import time
 
 from rail_mem_sim.model.params import load_config
@@ -12,4 +13,4 @@ model.advance(20)
 model.set_target_speed(80.0)      # a ramp: the kinematics path of the step
 model.advance(5)
 print(f'[setup] step kernel compiled or loaded from the numba cache in {time.perf_counter() - start:.1f} s',
-      flush=True)
+      file=sys.stderr, flush=True)
