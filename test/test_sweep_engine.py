@@ -139,8 +139,10 @@ def _progress_started(proc: subprocess.Popen) -> list[str]:
 
 
 def _long_spec(tmp_path, cases):
+    # long enough cases (about 0.2 s each on an idle machine, several seconds for the sweep)
+    # that a kill or a Ctrl-C lands mid-sweep: at 40 m an idle machine finished in 0.9 s
     return _spec(tmp_path, {'irregularity.amplitude': {'start': 0.0, 'stop': 5e-4, 'num': cases}},
-                 **{'solver.distance': 40.0})
+                 **{'solver.distance': 300.0})
 
 
 def test_a_worker_killed_mid_sweep_loses_no_case(tmp_path, cluster):
