@@ -35,6 +35,18 @@ TOPICS = {
 }
 
 
+
+def ros_session(make_node: Callable[[], Node]):
+    """The body of a node fixture: rclpy initialised around one node, torn down after the
+    test (use as ``yield from ros_session(Probe)``)."""
+    rclpy.init()
+    node = make_node()
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+
 def executable(name: str) -> list[str]:
     """The command line of one of the package's executables (as `ros2 run` would find it)."""
     path = shutil.which(name)

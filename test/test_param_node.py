@@ -8,7 +8,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
 
-from ros_harness import Probe, executable, start_node, stop  # noqa: E402
+from ros_harness import Probe, executable, ros_session, start_node, stop  # noqa: E402
 
 from rail_mem_sim.cases.schedules import Schedule, load_schedule  # noqa: E402
 from rail_mem_sim.nodes.param_node import ParamNode  # noqa: E402
@@ -16,11 +16,7 @@ from rail_mem_sim.nodes.param_node import ParamNode  # noqa: E402
 
 @pytest.fixture
 def probe():
-    rclpy.init()
-    node = Probe('param_test_probe', topics=('sim/status',))
-    yield node
-    node.destroy_node()
-    rclpy.shutdown()
+    yield from ros_session(lambda: Probe('param_test_probe', topics=('sim/status',)))
 
 
 def _param_node(*args: str, timeout: float) -> subprocess.CompletedProcess:

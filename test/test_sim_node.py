@@ -9,7 +9,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
 
-from ros_harness import TOPICS, Probe, stamp_seconds, start_node, stop  # noqa: E402
+from ros_harness import TOPICS, Probe, ros_session, stamp_seconds, start_node, stop  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 
@@ -19,11 +19,7 @@ LONG_RUN = {'solver.distance': 2000.0}
 
 @pytest.fixture
 def probe():
-    rclpy.init()
-    node = Probe()
-    yield node
-    node.destroy_node()
-    rclpy.shutdown()
+    yield from ros_session(Probe)
 
 
 @pytest.fixture

@@ -11,7 +11,7 @@ rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from ros_harness import Probe, start_node, stop  # noqa: E402
+from ros_harness import Probe, ros_session, start_node, stop  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
@@ -33,11 +33,7 @@ class Listener(Probe):
 
 @pytest.fixture
 def listener():
-    rclpy.init()
-    node = Listener()
-    yield node
-    node.destroy_node()
-    rclpy.shutdown()
+    yield from ros_session(Listener)
 
 
 def _run(listener, **params):
