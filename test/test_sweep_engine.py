@@ -36,8 +36,10 @@ def _free_port() -> int:
 
 
 def _start(*argv: str) -> subprocess.Popen:
-    # The workers as docs/SWEEPS.md starts them: without the statistical profiler.
-    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED='False')
+    # The scheduler and workers as docs/SWEEPS.md starts them: without the statistical
+    # profiler, and a worker holding only the task it runs.
+    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED='False',
+               DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION='1.0')
     return subprocess.Popen([sys.executable, '-m', 'dask', *argv], stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
 

@@ -83,9 +83,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 result = sweep.run_sweep(cases, store, engine, bar.row)
             finally:
                 bar.close()
-                print(f'sweep: {bar.done} case(s) run in {time.perf_counter() - t0:.1f} s, '
-                      f'{bar.failed} failed; {len(store.keys)} of {len(cases)} stored in '
-                      f'{args.out}', file=sys.stderr)
+                print(f'sweep: {bar.done} case(s) run in {time.perf_counter() - t0:.1f} s '
+                      f'({engine.tasks} Dask task(s)), {bar.failed} failed; '
+                      f'{len(store.keys)} of {len(cases)} stored in {args.out}', file=sys.stderr)
     if result.failed:
         print(f'{PROG}: {result.failed} case(s) failed (status "failed", their error in '
               f'the "error" column)', file=sys.stderr)

@@ -6,14 +6,23 @@ with one (``tcp://HOST:PORT``, or :data:`SCHEDULER_ENV`) it joins that cluster a
 very same tasks there. A task is a module-level function and its arguments, so any worker
 that imports ``rail_mem_sim`` can run it; a worker that dies has its tasks run again elsewhere
 by the scheduler.
+
+Small items run in batches: one Dask task runs several items one after the other, sized from
+the measured time of the first ones so that a task lasts about :data:`BATCH_SECONDS`. A task
+costs the scheduler, the client and the worker a few milliseconds of their own (messages,
+pickling, bookkeeping), which on two cores came to a quarter of a 30 ms case; in batches it is
+spread over the batch. Results still arrive item by item, and a batch whose worker died is run
+again item by item, so an item that kills its worker takes no other item down with it.
 """
 from __future__ import annotations
 
+import collections
 import importlib.util
 import logging
 import os
+import time
 import uuid
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator, Sequence
 
 #: Environment variable naming the scheduler to join (Dask's own name for it).
 SCHEDULER_ENV = 'DASK_SCHEDULER_ADDRESS'
@@ -22,8 +31,18 @@ LOOPBACK = '127.0.0.1'
 #: Dask settings of the workers this engine starts. The statistical profiler samples every
 #: worker thread each 10 ms: around the compiled step it took the GIL so often that a case
 #: ran 1.4x the CPU time and up to 2.4x the wall time of a plain loop on a loaded machine.
+#: With a worker saturation of 1 a worker holds only the task it runs (the next one waits on
+#: the scheduler, a round trip of about a millisecond against a batch of half a second), so a
+#: worker that dies takes only the task that killed it down, not a queued neighbour too.
 WORKER_CONFIG = {'distributed.worker.profile.enabled': False,
-                 'distributed.admin.system-monitor.gil.enabled': False}
+                 'distributed.admin.system-monitor.gil.enabled': False,
+                 'distributed.scheduler.worker-saturation': 1.0}
+#: Seconds of work a batch aims at: long against a task's own cost (milliseconds), short
+#: enough that a Ctrl-C or a lost worker costs little and the progress moves smoothly.
+BATCH_SECONDS = 0.5
+#: Tasks in flight per worker: one running and one waiting on the scheduler, so a worker that
+#: finishes never waits for the client to send more.
+IN_FLIGHT = 2
 
 
 def scheduler_address(address: str | None = None) -> str | None:
@@ -41,14 +60,21 @@ class Engine:
         else a ``LocalCluster`` of ``workers`` processes.
     workers
         Worker processes of the local cluster (default: one per core); ignored on a cluster.
+    batch_seconds
+        Seconds of work one task aims at (:class:`BatchPlan`); 0 runs every item as a task
+        of its own.
 
     Use as a context manager: the local cluster stops on exit, a joined cluster keeps running.
     """
 
-    def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 batch_seconds: float = BATCH_SECONDS) -> None:
         import dask
         from distributed import Client, LocalCluster  # the engine's weight only when it runs
         self.address = scheduler_address(scheduler)
+        self.batch_seconds = batch_seconds
+        #: Dask tasks this engine has submitted (a batch is one task, a rerun another).
+        self.tasks = 0
         self.cluster = None
         if self.address is None:
             dask.config.set(WORKER_CONFIG)  # kept: a nanny restarts a dead worker with it
@@ -94,23 +120,136 @@ class Engine:
         return f'{kind}, {self.workers} worker(s)' + (f', dashboard {link}' if link else '')
 
     def as_completed(self, task: Callable[..., Any], items: Iterable[Any],
-                     names: Iterable[str] | None = None) -> Iterator[tuple[int, Any]]:
-        """Run ``task(item)`` for every item; yield ``(index, future)`` as each one finishes.
+                     names: Iterable[str] | None = None,
+                     weights: Iterable[float] | None = None) -> Iterator[tuple[int, 'Outcome']]:
+        """Run ``task(item)`` for every item; yield ``(index, outcome)`` as each one finishes.
 
-        ``future.result()`` is the task's return value, or raises its exception (a task
-        whose workers died too often raises ``KilledWorker``). ``names`` label the tasks on
-        the dashboard (unique per engine; default: a random one per item). Closing the
-        generator early cancels the tasks not yet finished.
+        ``outcome.result()`` is the task's return value, or raises its exception (an item
+        whose workers died too often raises ``KilledWorker``). Items run in batches of about
+        ``batch_seconds`` (see the module docstring); ``weights`` are their relative costs
+        (default: all alike), from which a batch is sized once the first items have been
+        timed. ``names`` label the tasks on the dashboard (unique per engine; default: a
+        random one per item). Closing the generator early cancels the tasks not yet finished.
         """
         from distributed import as_completed
         items = list(items)
         names = list(names) if names is not None else [uuid.uuid4().hex for _ in items]
         label = getattr(task, '__name__', None) or getattr(getattr(task, 'func', None),
                                                            '__name__', 'task')
-        futures = self.client.map(task, items, key=[f'{label}-{n}' for n in names], pure=False)
-        index = {f.key: i for i, f in enumerate(futures)}
+        plan = BatchPlan(weights if weights is not None else [1.0] * len(items),
+                         self.batch_seconds)
+        running = as_completed()
+        batches: dict[str, tuple[Any, list[int]]] = {}
+
+        def submit(indices: list[int]) -> None:
+            key = f'{label}-{names[indices[0]]}'
+            if len(indices) > 1:
+                key += f'-{len(indices)}'
+            future = self.client.submit(run_batch, task, [items[i] for i in indices],
+                                        key=key, pure=False)
+            batches[future.key] = (future, indices)
+            running.add(future)
+            self.tasks += 1
+
+        workers = [0, -1.0]  # connected workers and when they were counted (monotonic)
+
+        def fill() -> None:
+            if time.monotonic() - workers[1] > 1.0:  # asking the scheduler is a round trip
+                workers[:] = max(self.workers, 1), time.monotonic()
+            while len(batches) < IN_FLIGHT * workers[0] and plan.pending:
+                submit(plan.take(workers[0]))
+
         try:
-            for future in as_completed(futures):
-                yield index[future.key], future
+            fill()
+            for future in running:
+                _, indices = batches.pop(future.key)
+                try:
+                    seconds, outcomes = future.result()
+                except Exception as exc:  # the batch was lost (KilledWorker, say)
+                    if len(indices) > 1:  # again one by one: only the item at fault fails
+                        for i in indices:
+                            submit([i])
+                        continue
+                    outcomes = [(False, exc)]
+                else:
+                    plan.timed(indices, seconds)
+                for i, (ok, value) in zip(indices, outcomes):
+                    yield i, Outcome(value) if ok else Outcome(error=value)
+                fill()
         finally:
-            self.client.cancel([f for f in futures if not f.done()])
+            self.client.cancel([f for f, _ in batches.values() if not f.done()])
+
+
+class Outcome:
+    """What one item of :meth:`Engine.as_completed` gave: a value or an exception."""
+
+    __slots__ = ('value', 'error')
+
+    def __init__(self, value: Any = None, error: BaseException | None = None) -> None:
+        self.value, self.error = value, error
+
+    def result(self) -> Any:
+        """The item's return value; raises its exception instead when it raised."""
+        if self.error is not None:
+            raise self.error
+        return self.value
+
+
+def run_batch(task: Callable[[Any], Any], items: Sequence[Any]
+              ) -> tuple[float, list[tuple[bool, Any]]]:
+    """The Dask task of a batch: ``task`` on every item in turn, in a worker.
+
+    Returns the seconds the batch took and, per item, ``(True, value)`` or ``(False,
+    exception)``: an item that raises does not stop the others.
+    """
+    start = time.perf_counter()
+    outcomes: list[tuple[bool, Any]] = []
+    for item in items:
+        try:
+            outcomes.append((True, task(item)))
+        except Exception as exc:  # the item's result, given back to the client
+            outcomes.append((False, exc))
+    return time.perf_counter() - start, outcomes
+
+
+class BatchPlan:
+    """Which items go together into the next batch, in their order.
+
+    Until a batch has been timed every batch is one item. After that a batch takes items
+    until their estimated seconds (weight times the measured seconds per unit of weight)
+    reach ``seconds``, or what remains shared among ``2 * IN_FLIGHT`` batches per worker,
+    whichever is less: near the end the batches shrink, so that no worker waits long for the
+    last one of another.
+    """
+
+    def __init__(self, weights: Iterable[float], seconds: float = BATCH_SECONDS) -> None:
+        self.weights = [max(float(w), 0.0) for w in weights]
+        self.seconds = seconds
+        self.pending: collections.deque[int] = collections.deque(range(len(self.weights)))
+        self._left = sum(self.weights)
+        self._seconds_done = self._weight_done = 0.0
+
+    def per_weight(self) -> float | None:
+        """Measured seconds per unit of weight, None before any timed batch."""
+        if self._weight_done <= 0.0:
+            return None
+        return self._seconds_done / self._weight_done
+
+    def take(self, workers: int = 1) -> list[int]:
+        """The next batch (at least one item); call only while :attr:`pending`."""
+        rate = self.per_weight()
+        batch = [self.pending.popleft()]
+        if rate is not None and self.seconds > 0:
+            aim = min(self.seconds, rate * self._left / (2 * IN_FLIGHT * workers))
+            aim *= 1 + 1e-9                                   # 50 x 0.01 s makes 0.5 s
+            cost = rate * self.weights[batch[0]]
+            while self.pending and cost + rate * self.weights[self.pending[0]] <= aim:
+                cost += rate * self.weights[self.pending[0]]
+                batch.append(self.pending.popleft())
+        self._left -= sum(self.weights[i] for i in batch)
+        return batch
+
+    def timed(self, batch: Sequence[int], seconds: float) -> None:
+        """A batch of these items took ``seconds``."""
+        self._seconds_done += seconds
+        self._weight_done += sum(self.weights[i] for i in batch)

@@ -9,6 +9,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from rail_mem_sim.model import params
 from rail_mem_sim.model.solver import TrackVehicleModel
 from rail_mem_sim.progress import ProgressBar
 from rail_mem_sim.study.engine import Engine, scheduler_address
@@ -127,8 +128,10 @@ def run_cases(configs: Sequence[Mapping[str, Any]], jobs: int, label: str,
                 bar.update(i + 1)
         else:
             with Engine(workers=min(jobs, len(configs))) as engine:
-                for done, (i, future) in enumerate(engine.as_completed(work, configs), 1):
-                    records[i] = future.result()
+                weights = [params.run_steps(c) for c in configs]
+                for done, (i, outcome) in enumerate(
+                        engine.as_completed(work, configs, weights=weights), 1):
+                    records[i] = outcome.result()
                     bar.update(done)
     finally:
         bar.close()

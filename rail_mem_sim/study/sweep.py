@@ -37,7 +37,7 @@ import numpy as np
 
 from rail_mem_sim.model import params
 from rail_mem_sim.model.params import (SCHEMA, ConfigError, ConfigWarning, check_run, clip,
-                                      flatten, load_yaml, read_yaml, shown, validate)
+                                      flatten, load_yaml, read_yaml, run_steps, shown, validate)
 from rail_mem_sim.study.engine import Engine
 
 MODES = ('grid', 'zip')
@@ -277,9 +277,10 @@ def run_sweep(cases: Sequence[Case], store: 'ResultStore', engine: Engine,
     todo = [c for c in cases if c.key not in store.keys]
     result = SweepResult(len(cases), len(cases) - len(todo))
     try:
-        for i, future in engine.as_completed(run_case, todo, [c.key for c in todo]):
+        for i, outcome in engine.as_completed(run_case, todo, [c.key for c in todo],
+                                              [run_steps(c.config) for c in todo]):
             try:
-                row = future.result()
+                row = outcome.result()
             except Exception as exc:  # the task itself was lost (KilledWorker): store why
                 row = failed_row(todo[i], exc)
             store.add(row)

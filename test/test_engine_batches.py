@@ -1,0 +1,113 @@
+"""The engine's batches: short items share a Dask task, sized from the time of the first ones;
+an item that raises or kills its worker takes no other item with it.
+
+The planner is checked as plain logic; the engine on a real LocalCluster on loopback, with
+items that sleep for a known time.
+"""
+import os
+import time
+
+import dask
+import pytest
+
+from rail_mem_sim.study.engine import IN_FLIGHT, BatchPlan, Engine
+
+
+def _sizes(plan: BatchPlan, workers: int = 1) -> list[int]:
+    sizes = []
+    while plan.pending:
+        sizes.append(len(plan.take(workers)))
+    return sizes
+
+
+def test_before_any_timing_every_batch_is_one_item():
+    assert _sizes(BatchPlan([1.0] * 5, 0.5)) == [1] * 5
+
+
+def test_batches_aim_at_the_seconds_from_the_measured_rate():
+    plan = BatchPlan([1.0] * 1000, seconds=0.5)
+    plan.timed(plan.take(), 0.01)            # 10 ms per unit of weight
+    first = plan.take(workers=2)
+    assert len(first) == 50                  # 50 x 10 ms = the 0.5 s aimed at
+    assert first == list(range(1, 51))       # in order, none skipped
+
+
+def test_batches_shrink_at_the_end_so_that_no_worker_waits_long():
+    plan = BatchPlan([1.0] * 1000, seconds=0.5)
+    plan.timed(plan.take(), 0.01)
+    sizes = _sizes(plan, workers=2)
+    assert sum(sizes) == 999 and sizes[:5] == [50] * 5
+    assert sizes[-1] == 1                     # the last ones alone
+    # Each batch is at most what remains before it over 2 * IN_FLIGHT batches per worker
+    # (one item at least).
+    left = 999
+    for size in sizes:
+        assert size <= max(1, left / (2 * IN_FLIGHT * 2))
+        left -= size
+
+
+def test_weights_size_the_batches_and_a_heavy_item_goes_alone():
+    weights = [1.0, 1.0, 100.0, 1.0, 1.0, 1.0]
+    plan = BatchPlan(weights, seconds=0.05)
+    plan.timed(plan.take(), 0.01)            # 10 ms per unit: the heavy item 1 s
+    got = [plan.take() for _ in range(3)]
+    assert got[0] == [1]                      # 1 + 100 units would exceed 50 ms
+    assert got[1] == [2]
+    assert plan.per_weight() == pytest.approx(0.01)
+
+
+def test_zero_seconds_runs_every_item_alone():
+    plan = BatchPlan([1.0] * 4, seconds=0.0)
+    plan.timed(plan.take(), 0.01)
+    assert _sizes(plan, workers=2) == [1, 1, 1]
+
+
+def _nap(item):
+    """Sleep item['s'] seconds; raise or kill the worker process where the item says so."""
+    if item.get('kill'):
+        os._exit(3)
+    if item.get('raise'):
+        raise ValueError(f'item {item["n"]} refuses')
+    time.sleep(item['s'])
+    return item['n'], os.getpid()
+
+
+@pytest.fixture(scope='module')
+def engine():
+    # A lost task fails at once (no retries): the test then sees the batch split at once.
+    with dask.config.set({'distributed.scheduler.allowed-failures': 0}):
+        with Engine(workers=2, batch_seconds=0.2) as eng:
+            yield eng
+
+
+def test_short_items_share_tasks_and_every_result_comes_back(engine):
+    items = [{'n': n, 's': 0.005} for n in range(200)]
+    before = engine.tasks
+    got = dict(engine.as_completed(_nap, items))
+    values = {i: o.result() for i, o in got.items()}
+    assert sorted(values) == list(range(200))
+    assert all(values[i][0] == i for i in values)
+    assert len({pid for _, pid in values.values()}) == 2   # both workers took a share
+    tasks = engine.tasks - before
+    # 200 x 5 ms = 1 s of work in batches of up to 0.2 s: a few dozen tasks, not 200.
+    assert tasks <= 60, tasks
+
+
+def test_an_item_that_raises_fails_alone_in_its_batch(engine):
+    items = [{'n': n, 's': 0.002, 'raise': n == 57} for n in range(120)]
+    got = dict(engine.as_completed(_nap, items))
+    assert len(got) == 120
+    with pytest.raises(ValueError, match='item 57 refuses'):
+        got[57].result()
+    assert all(got[i].result()[0] == i for i in got if i != 57)
+
+
+def test_an_item_that_kills_its_worker_takes_no_other_item_with_it(engine):
+    from distributed import KilledWorker
+    items = [{'n': n, 's': 0.002, 'kill': n == 80} for n in range(120)]
+    got = dict(engine.as_completed(_nap, items))
+    assert len(got) == 120
+    with pytest.raises(KilledWorker):
+        got[80].result()
+    assert all(got[i].result()[0] == i for i in got if i != 80)
+    engine.client.wait_for_workers(2, timeout=60)   # the nanny brought the worker back
