@@ -8,6 +8,7 @@ import os
 import time
 
 import dask
+import distributed  # noqa: F401  (its defaults in dask.config before the fixture sets one)
 import pytest
 
 from rail_mem_sim.study.engine import IN_FLIGHT, BatchPlan, Engine
@@ -54,6 +55,17 @@ def test_weights_size_the_batches_and_a_heavy_item_goes_alone():
     assert got[0] == [1]                      # 1 + 100 units would exceed 50 ms
     assert got[1] == [2]
     assert plan.per_weight() == pytest.approx(0.01)
+
+
+def test_a_slow_first_item_does_not_stop_the_batches():
+    # A worker's first item loads the compiled kernel (a second, or twenty with a cold
+    # cache): the next timed batches set the rate, not that one.
+    plan = BatchPlan([1.0] * 1000, seconds=0.5)
+    plan.timed(plan.take(), 20.0)
+    assert len(plan.take()) == 1             # only that slow one measured so far
+    plan.timed([1], 0.01)
+    assert plan.per_weight() == pytest.approx(0.01)
+    assert len(plan.take(workers=2)) == 50
 
 
 def test_zero_seconds_runs_every_item_alone():

@@ -10,7 +10,7 @@ by the scheduler.
 Small items run in batches: one Dask task runs several items one after the other, sized from
 the measured time of the first ones so that a task lasts about :data:`BATCH_SECONDS`. A task
 costs the scheduler, the client and the worker a few milliseconds of their own (messages,
-pickling, bookkeeping), which on two cores came to a quarter of a 30 ms case; in batches it is
+pickling, bookkeeping), which on two cores came to a third of a 30 ms case; in batches it is
 spread over the batch. Results still arrive item by item, and a batch whose worker died is run
 again item by item, so an item that kills its worker takes no other item down with it.
 """
@@ -31,9 +31,10 @@ LOOPBACK = '127.0.0.1'
 #: Dask settings of the workers this engine starts. The statistical profiler samples every
 #: worker thread each 10 ms: around the compiled step it took the GIL so often that a case
 #: ran 1.4x the CPU time and up to 2.4x the wall time of a plain loop on a loaded machine.
-#: With a worker saturation of 1 a worker holds only the task it runs (the next one waits on
-#: the scheduler, a round trip of about a millisecond against a batch of half a second), so a
-#: worker that dies takes only the task that killed it down, not a queued neighbour too.
+#: With a worker saturation of 1 a worker holds only the task it runs, so a worker that dies
+#: takes only the task that killed it down, not a queued neighbour too. The next task then
+#: waits on the scheduler: with two busy workers on two cores that left the workers idle
+#: 2.5-4.4 % of the time in batches, against 1.7-2.1 % holding one task more.
 WORKER_CONFIG = {'distributed.worker.profile.enabled': False,
                  'distributed.admin.system-monitor.gil.enabled': False,
                  'distributed.scheduler.worker-saturation': 1.0}
@@ -43,6 +44,8 @@ BATCH_SECONDS = 0.5
 #: Tasks in flight per worker: one running and one waiting on the scheduler, so a worker that
 #: finishes never waits for the client to send more.
 IN_FLIGHT = 2
+#: Timed batches the seconds per unit of weight are taken from (their least).
+RECENT_BATCHES = 5
 
 
 def scheduler_address(address: str | None = None) -> str | None:
@@ -227,13 +230,13 @@ class BatchPlan:
         self.seconds = seconds
         self.pending: collections.deque[int] = collections.deque(range(len(self.weights)))
         self._left = sum(self.weights)
-        self._seconds_done = self._weight_done = 0.0
+        self._rates: collections.deque[float] = collections.deque(maxlen=RECENT_BATCHES)
 
     def per_weight(self) -> float | None:
-        """Measured seconds per unit of weight, None before any timed batch."""
-        if self._weight_done <= 0.0:
-            return None
-        return self._seconds_done / self._weight_done
+        """Seconds per unit of weight: the least of the last :data:`RECENT_BATCHES` timed
+        batches (a worker's first item also loads the compiled kernel, a second or, with a
+        cold cache, twenty: that time is not the items'). None before any timed batch."""
+        return min(self._rates) if self._rates else None
 
     def take(self, workers: int = 1) -> list[int]:
         """The next batch (at least one item); call only while :attr:`pending`."""
@@ -251,5 +254,6 @@ class BatchPlan:
 
     def timed(self, batch: Sequence[int], seconds: float) -> None:
         """A batch of these items took ``seconds``."""
-        self._seconds_done += seconds
-        self._weight_done += sum(self.weights[i] for i in batch)
+        weight = sum(self.weights[i] for i in batch)
+        if weight > 0.0:
+            self._rates.append(seconds / weight)
