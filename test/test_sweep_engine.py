@@ -130,6 +130,27 @@ def test_run_cases_on_the_cluster_is_the_serial_loop(cluster, monkeypatch):
     assert [r.config for r in remote] == configs
 
 
+def _tasks(stderr: str) -> int:
+    """The Dask tasks of a sweep, from its last line ("... run in T s (N Dask task(s)) ...")."""
+    return int(stderr.split(' Dask task(s))')[0].rsplit('(', 1)[1])
+
+
+def test_short_cases_run_in_batches_with_the_rows_of_one_case_per_task(tmp_path):
+    # 100 cases of a few milliseconds each on one local worker: in batches they take a
+    # handful of tasks; with --batch-seconds 0 one task each. The rows are the same.
+    spec = _spec(tmp_path, {'irregularity.amplitude': {'start': 0.0, 'stop': 5e-4, 'num': 100}},
+                 **{'solver.distance': 5.0})
+    env = {k: v for k, v in os.environ.items() if k != SCHEDULER_ENV}
+    batched = _sweep(spec, '--out', str(tmp_path / 'batched'), '--workers', '1', env=env)
+    single = _sweep(spec, '--out', str(tmp_path / 'single'), '--workers', '1',
+                    '--batch-seconds', '0', env=env)
+    assert (batched.returncode, single.returncode) == (0, 0), batched.stderr + single.stderr
+    assert _tasks(single.stderr) == 100
+    assert _tasks(batched.stderr) <= 30, batched.stderr
+    a, b = _rows(tmp_path / 'batched'), _rows(tmp_path / 'single')
+    assert len(a) == 100 and a == b
+
+
 def _progress_started(proc: subprocess.Popen) -> list[str]:
     """Read the sweep's stderr until its first progress line (10 % of the cases done)."""
     seen = []

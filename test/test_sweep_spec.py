@@ -105,6 +105,26 @@ def test_bad_sweep_file_at_the_command_line_exits_2_with_one_line_and_runs_nothi
     assert not out.exists()
 
 
+@pytest.mark.parametrize('value, words', [
+    ('-1', '-1 s is out of range: allowed 0 (one case per task) to 600 s'),
+    ('1e9', '1e+09 s is out of range: allowed 0 (one case per task) to 600 s'),
+    ('nan', 'nan s is out of range'),
+    ('abc', "'abc' is not a number of seconds"),
+])
+def test_bad_batch_seconds_exits_2_naming_the_value_and_the_range(tmp_path, value, words):
+    spec = tmp_path / 'ok.yaml'
+    spec.write_text(json.dumps({'base': SHORT, 'axes': {'irregularity.amplitude': [1e-4]}}))
+    out = tmp_path / 'out'
+    done = subprocess.run([sys.executable, '-m', 'rail_mem_sim.cli.sweep', 'sweep', str(spec),
+                           '--out', str(out), '--batch-seconds', value],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith('rail-mem-study sweep: error: argument --batch-seconds: ')
+    assert words in last, last
+    assert 'Traceback' not in done.stderr and not out.exists()
+
+
 def _row(index, status='ok', **values):
     case = sweep.Case(index, {}, {'vehicle.speed': 90.0}, f'k{index}', 'v')
     row = sweep._case_columns(case)

@@ -22,9 +22,11 @@ from rail_mem_sim.model.params import ConfigError, ConfigWarning
 from rail_mem_sim.progress import ProgressBar
 from rail_mem_sim.report import sweeps as report
 from rail_mem_sim.study import sweep
-from rail_mem_sim.study.engine import SCHEDULER_ENV, Engine
+from rail_mem_sim.study.engine import BATCH_SECONDS, SCHEDULER_ENV, Engine
 
 PROG = 'rail-mem-study'
+#: Longest batch --batch-seconds allows: a Ctrl-C or a lost worker costs up to this much work.
+MAX_BATCH_SECONDS = 600.0
 
 
 class SweepProgress(ProgressBar):
@@ -53,6 +55,17 @@ def _positive(text: str) -> int:
     return value
 
 
+def _batch_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number of seconds') from None
+    if not 0.0 <= value <= MAX_BATCH_SECONDS:
+        raise argparse.ArgumentTypeError(f'{value:g} s is out of range: allowed 0 (one case '
+                                         f'per task) to {MAX_BATCH_SECONDS:g} s')
+    return value
+
+
 def _expand(spec_path: str) -> tuple[sweep.SweepSpec, list[sweep.Case]]:
     """Every case validated, each distinct ConfigWarning said once."""
     with warnings.catch_warnings(record=True) as caught:
@@ -75,7 +88,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.dry_run or todo == 0:
         return 0
     with sweep.ResultStore(args.out, meta=sweep.sweep_meta(spec, cases)) as store:
-        with Engine(args.scheduler, args.workers) as engine:
+        with Engine(args.scheduler, args.workers, args.batch_seconds) as engine:
             print(f'sweep: on {engine.where()}', file=sys.stderr)
             bar = SweepProgress(todo, 'sweep')
             t0 = time.perf_counter()
@@ -144,6 +157,9 @@ def add_commands(subparsers: Any) -> None:
                    'cluster on this machine)')
     p.add_argument('--workers', type=_positive, metavar='N',
                    help='worker processes of the local cluster (default: one per core)')
+    p.add_argument('--batch-seconds', type=_batch_seconds, default=BATCH_SECONDS, metavar='S',
+                   help=f'seconds of work one Dask task aims at: short cases run together '
+                   f'(default {BATCH_SECONDS:g}; 0: one case per task)')
     p.add_argument('--dry-run', action='store_true',
                    help='validate the cases and say how many are stored, run nothing')
     p.set_defaults(func=cmd_sweep)
