@@ -37,9 +37,10 @@ def _free_port() -> int:
 
 def _start(*argv: str) -> subprocess.Popen:
     # The scheduler and workers as docs/SWEEPS.md starts them: without the statistical
-    # profiler, and a worker holding only the task it runs.
+    # profiler, a worker holding only the task it runs, a tick of 200 ms.
     env = dict(os.environ, DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED='False',
-               DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION='1.0')
+               DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION='1.0',
+               DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL='200ms')
     return subprocess.Popen([sys.executable, '-m', 'dask', *argv], stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
 

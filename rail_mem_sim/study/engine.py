@@ -35,9 +35,16 @@ LOOPBACK = '127.0.0.1'
 #: takes only the task that killed it down, not a queued neighbour too. The next task then
 #: waits on the scheduler: with two busy workers on two cores that left the workers idle
 #: 2.5-4.4 % of the time in batches, against 1.7-2.1 % holding one task more.
+#: Every scheduler, nanny, worker and client wakes each tick (20 ms by Dask's default) to
+#: see whether its event loop is blocked, and samples the system every 0.5 s and a worker's
+#: memory every 0.1 s: an idle local cluster of 2 workers took 0.78 s of CPU per 10 s that
+#: way, and 0.20 s with the intervals below, CPU that the workers' cases get instead.
 WORKER_CONFIG = {'distributed.worker.profile.enabled': False,
                  'distributed.admin.system-monitor.gil.enabled': False,
-                 'distributed.scheduler.worker-saturation': 1.0}
+                 'distributed.scheduler.worker-saturation': 1.0,
+                 'distributed.admin.tick.interval': '200ms',
+                 'distributed.admin.system-monitor.interval': '2s',
+                 'distributed.worker.memory.monitor-interval': '500ms'}
 #: Seconds of work a batch aims at: long against a task's own cost (milliseconds), short
 #: enough that a Ctrl-C or a lost worker costs little and the progress moves smoothly.
 BATCH_SECONDS = 0.5
