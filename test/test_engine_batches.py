@@ -11,7 +11,7 @@ import dask
 import distributed  # noqa: F401  (its defaults in dask.config before the fixture sets one)
 import pytest
 
-from rail_mem_sim.study.engine import IN_FLIGHT, BatchPlan, Engine
+from rail_mem_sim.study.engine import TAIL_BATCHES, BatchPlan, Engine
 
 
 def _sizes(plan: BatchPlan, workers: int = 1) -> list[int]:
@@ -39,11 +39,11 @@ def test_batches_shrink_at_the_end_so_that_no_worker_waits_long():
     sizes = _sizes(plan, workers=2)
     assert sum(sizes) == 999 and sizes[:5] == [50] * 5
     assert sizes[-1] == 1                     # the last ones alone
-    # Each batch is at most what remains before it over 2 * IN_FLIGHT batches per worker
+    # Each batch is at most what remains before it over TAIL_BATCHES batches per worker
     # (one item at least).
     left = 999
     for size in sizes:
-        assert size <= max(1, left / (2 * IN_FLIGHT * 2))
+        assert size <= max(1, left / (TAIL_BATCHES * 2))
         left -= size
 
 

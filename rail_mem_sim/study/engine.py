@@ -48,9 +48,10 @@ WORKER_CONFIG = {'distributed.worker.profile.enabled': False,
 #: Seconds of work a batch aims at: long against a task's own cost (milliseconds), short
 #: enough that a Ctrl-C or a lost worker costs little and the progress moves smoothly.
 BATCH_SECONDS = 0.5
-#: Tasks in flight per worker: one running and one waiting on the scheduler, so a worker that
-#: finishes never waits for the client to send more.
-IN_FLIGHT = 2
+#: Single items per worker that run first, to be timed.
+FIRST_WAVE = 2
+#: Near the end a batch is at most what remains shared among this many batches per worker.
+TAIL_BATCHES = 4
 #: Timed batches the seconds per unit of weight are taken from (their least).
 RECENT_BATCHES = 5
 
@@ -161,16 +162,20 @@ class Engine:
             running.add(future)
             self.tasks += 1
 
-        workers = [0, -1.0]  # connected workers and when they were counted (monotonic)
+        workers = max(self.workers, 1)
+        timed = 0
 
-        def fill() -> None:
-            if time.monotonic() - workers[1] > 1.0:  # asking the scheduler is a round trip
-                workers[:] = max(self.workers, 1), time.monotonic()
-            while len(batches) < IN_FLIGHT * workers[0] and plan.pending:
-                submit(plan.take(workers[0]))
+        def submit_rest() -> None:
+            while plan.pending:
+                submit(plan.take(workers))
 
         try:
-            fill()
+            # A first wave of single items, two per worker, times the items; once more
+            # have been timed than there are workers, one worker at least has timed its
+            # second (the first also loads the kernel), and the rest go to the scheduler at
+            # once, in batches: the dashboard then shows the whole sweep's tasks.
+            for _ in range(min(FIRST_WAVE * workers, len(plan.pending))):
+                submit(plan.take(workers))
             for future in running:
                 _, indices = batches.pop(future.key)
                 try:
@@ -183,9 +188,11 @@ class Engine:
                     outcomes = [(False, exc)]
                 else:
                     plan.timed(indices, seconds)
+                    timed += 1
                 for i, (ok, value) in zip(indices, outcomes):
                     yield i, Outcome(value) if ok else Outcome(error=value)
-                fill()
+                if plan.pending and (timed > workers or not batches):
+                    submit_rest()
         finally:
             self.client.cancel([f for f, _ in batches.values() if not f.done()])
 
@@ -227,7 +234,7 @@ class BatchPlan:
 
     Until a batch has been timed every batch is one item. After that a batch takes items
     until their estimated seconds (weight times the measured seconds per unit of weight)
-    reach ``seconds``, or what remains shared among ``2 * IN_FLIGHT`` batches per worker,
+    reach ``seconds``, or what remains shared among :data:`TAIL_BATCHES` batches per worker,
     whichever is less: near the end the batches shrink, so that no worker waits long for the
     last one of another.
     """
@@ -250,7 +257,7 @@ class BatchPlan:
         rate = self.per_weight()
         batch = [self.pending.popleft()]
         if rate is not None and self.seconds > 0:
-            aim = min(self.seconds, rate * self._left / (2 * IN_FLIGHT * workers))
+            aim = min(self.seconds, rate * self._left / (TAIL_BATCHES * workers))
             aim *= 1 + 1e-9                                   # 50 x 0.01 s makes 0.5 s
             cost = rate * self.weights[batch[0]]
             while self.pending and cost + rate * self.weights[self.pending[0]] <= aim:
