@@ -162,11 +162,48 @@ def _progress_started(proc: subprocess.Popen) -> list[str]:
     raise AssertionError('the sweep ended before any progress: ' + ''.join(seen))
 
 
+def _done(line: str) -> int:
+    """Cases done, from a progress line ("sweep [###---] ...  K/N done, ..."); 0 otherwise."""
+    if not line.startswith('sweep [') or ' done,' not in line:
+        return 0
+    return int(line.split(' done,')[0].rsplit(' ', 1)[1].split('/')[0])
+
+
 def _long_spec(tmp_path, cases):
     # long enough cases (about 0.2 s each on an idle machine, several seconds for the sweep)
     # that a kill or a Ctrl-C lands mid-sweep: at 40 m an idle machine finished in 0.9 s
     return _spec(tmp_path, {'irregularity.amplitude': {'start': 0.0, 'stop': 5e-4, 'num': cases}},
                  **{'solver.distance': 300.0})
+
+
+def test_the_dashboard_holds_the_whole_sweep_while_it_runs(tmp_path):
+    # After the first timed wave every batch is on the scheduler: the dashboard's counts
+    # (its JSON route, as its progress page reads them) show the sweep, not a window of it.
+    import urllib.request
+    spec, out = _long_spec(tmp_path, CASES), tmp_path / 'out'
+    env = {k: v for k, v in os.environ.items() if k != SCHEDULER_ENV}
+    proc = subprocess.Popen([*SWEEP, spec, '--out', str(out), '--workers', '2'], env=env,
+                            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+                            stdin=subprocess.DEVNULL)
+    try:
+        seen = _progress_started(proc)
+        while not _done(seen[-1]) >= CASES // 10:   # the timed wave is over by then
+            seen.append(proc.stderr.readline())
+            assert seen[-1], 'the sweep ended early: ' + ''.join(seen)
+        where = next(line for line in seen if 'dashboard http://127.0.0.1:' in line)
+        status = where.split('dashboard ')[1].strip()
+        assert status.endswith('/status'), where
+        with urllib.request.urlopen(status[:-len('status')] + 'json/counts.json',
+                                    timeout=10) as reply:
+            counts = json.load(reply)
+        _, err = proc.communicate(timeout=180)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert counts['workers'] == 2 and counts['processing'] <= 2, counts
+    # 10 % of the 60 cases are done: the 4 timed alone are gone, the rest is held.
+    assert counts['tasks'] >= 5, counts
+    assert _tasks(err) >= counts['tasks']
 
 
 def test_a_worker_killed_mid_sweep_loses_no_case(tmp_path, cluster):
