@@ -109,6 +109,13 @@ def _p(name, kind, default, unit, description, **kw) -> Parameter:
 _POS = dict(minimum=0.0, min_inclusive=False)
 _NONNEG = dict(minimum=0.0)
 
+
+def _car(name, default, unit, what, **kw) -> Parameter:
+    """A float key ``car.NAME`` of the half car: the project's own typical magnitude
+    (docs/THEORY.md §11), not any one published vehicle's."""
+    return _p(f'car.{name}', 'float', default, unit,
+              f"Half car: {what} (project's typical magnitude)", **kw)
+
 SCHEMA: dict[str, Parameter] = {p.name: p for p in [
     _p('vehicle.model', 'str', 'sprung_mass', '',
        'Vehicle model: three-mass sprung vehicle (one wheel, vehicle.*), constant moving '
@@ -136,34 +143,24 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
        'Primary suspension damping (bogie - wheelset)', **_NONNEG),
     # Half car (docs/THEORY.md §11, §10): the project's own set of typical magnitudes for a
     # high-speed passenger car on one rail, not any one published vehicle.
-    _p('car.body_mass', 'float', 20000.0, 'kg',
-       "Half car: car body mass M_c on one rail (project's typical magnitude)", **_POS),
-    _p('car.body_pitch_inertia', 'float', 8.5e5, 'kg m^2',
-       "Half car: car body pitch inertia J_c (project's typical magnitude)", **_POS),
-    _p('car.bogie_mass', 'float', 1600.0, 'kg',
-       "Half car: mass M_b of each bogie (project's typical magnitude)", **_POS),
-    _p('car.bogie_pitch_inertia', 'float', 1600.0, 'kg m^2',
-       "Half car: pitch inertia J_b of each bogie (project's typical magnitude)", **_POS),
-    _p('car.wheelset_mass', 'float', 1200.0, 'kg',
-       "Half car: mass m_w of each wheelset on this rail (project's typical magnitude)", **_POS),
-    _p('car.secondary_stiffness', 'float', 4.0e5, 'N/m',
-       "Half car: secondary suspension stiffness k_s at each bogie centre (project's typical "
-       "magnitude)", **_POS),
-    _p('car.secondary_damping', 'float', 5.0e4, 'N s/m',
-       "Half car: secondary suspension damping c_s at each bogie centre (project's typical "
-       "magnitude)", **_NONNEG),
-    _p('car.primary_stiffness', 'float', 1.0e6, 'N/m',
-       "Half car: primary suspension stiffness k_p at each wheel (project's typical magnitude)",
-       **_POS),
-    _p('car.primary_damping', 'float', 1.0e4, 'N s/m',
-       "Half car: primary suspension damping c_p at each wheel (project's typical magnitude)",
-       **_NONNEG),
-    _p('car.bogie_spacing', 'float', 17.5, 'm',
-       "Half car: distance 2 l_c between the bogie centres (project's typical magnitude)",
-       maximum=1000.0, **_POS),
-    _p('car.wheelbase', 'float', 2.5, 'm',
-       "Half car: distance 2 l_w between the wheels of a bogie, < car.bogie_spacing (project's "
-       "typical magnitude)", maximum=1000.0, **_POS),
+    _car('body_mass', 20000.0, 'kg', 'car body mass M_c on one rail', **_POS),
+    _car('body_pitch_inertia', 8.5e5, 'kg m^2', 'car body pitch inertia J_c', **_POS),
+    _car('bogie_mass', 1600.0, 'kg', 'mass M_b of each bogie', **_POS),
+    _car('bogie_pitch_inertia', 1600.0, 'kg m^2', 'pitch inertia J_b of each bogie', **_POS),
+    _car('wheelset_mass', 1200.0, 'kg', 'mass m_w of each wheelset on this rail', **_POS),
+    _car('secondary_stiffness', 4.0e5, 'N/m',
+         'secondary suspension stiffness k_s at each bogie centre', **_POS),
+    _car('secondary_damping', 5.0e4, 'N s/m',
+         'secondary suspension damping c_s at each bogie centre', **_NONNEG),
+    _car('primary_stiffness', 1.0e6, 'N/m', 'primary suspension stiffness k_p at each wheel',
+         **_POS),
+    _car('primary_damping', 1.0e4, 'N s/m', 'primary suspension damping c_p at each wheel',
+         **_NONNEG),
+    _car('bogie_spacing', 17.5, 'm', 'distance 2 l_c between the bogie centres',
+         maximum=1000.0, **_POS),
+    _car('wheelbase', 2.5, 'm',
+         'distance 2 l_w between the wheels of a bogie, < car.bogie_spacing',
+         maximum=1000.0, **_POS),
     _p('train.cars', 'int', 1, '',
        'Identical cars in the train (half car or a car of moving forces), no couplers',
        minimum=1, maximum=50),
