@@ -16,10 +16,10 @@ import argparse
 import os
 import sys
 import time
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
-from rail_mem_sim.cli.checks import output_file, output_folder, processes, ranged
-from rail_mem_sim.model.params import ConfigError, clip
+from rail_mem_sim.cli.checks import bounded, output_file, output_folder, processes, ranged
+from rail_mem_sim.model.params import ConfigError, clip, parse_override, shown
 from rail_mem_sim.progress import ProgressBar
 from rail_mem_sim.report import sweeps as report
 from rail_mem_sim.study import sweep
@@ -77,9 +77,20 @@ def _scheduler_arg(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc).removeprefix('--scheduler ')) from None
 
 
-def _expand(spec_path: str) -> tuple[sweep.SweepSpec, list[sweep.Case]]:
-    """Every case validated (ConfigWarnings are said once by the command's entry point)."""
+def _expand(spec_path: str, settings: Sequence[str] = ()
+            ) -> tuple[sweep.SweepSpec, list[sweep.Case]]:
+    """Every case validated (ConfigWarnings are said once by the command's entry point), the
+    ``--set KEY=VALUE`` settings over the sweep file's base; an axis or a key the run layout
+    sets in every case is refused."""
     spec = sweep.load_spec(spec_path)
+    overrides = dict(map(parse_override, settings))
+    for key in overrides:
+        if key in spec.axes or key in spec.derived():
+            how = (f'{key} = {spec.derived()[key]}' if key in spec.derived()
+                   else f'{key} is one of its axes')
+            raise ConfigError(f'--set {clip(key)}: {spec_path} sets it in every case ({how}; '
+                              f'axes: {", ".join(spec.axes)})')
+    spec = spec.rebased({}, overrides) if overrides else spec
     bar = ProgressBar(spec.size(), 'validate')
     try:
         return spec, sweep.expand(spec, bar.update)
@@ -91,7 +102,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     output_folder(args.out)
     if not args.scheduler and os.environ.get(SCHEDULER_ENV):
         scheduler(os.environ[SCHEDULER_ENV], SCHEDULER_ENV)
-    spec, cases = _expand(args.spec)
+    spec, cases = _expand(args.spec, args.set)
     sweep.check_same_sweep(args.out, spec, cases)
     stored = set(sweep.read_keys(args.out))
     todo = sum(c.key not in stored for c in cases)
@@ -139,11 +150,48 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise ConfigError(f'--field {field}: not a field of {args.dir}: known fields are '
                           f'{", ".join(fields)}')
     agg = report.aggregate(rows, field, x, y, args.stat)
+    reference = _jenkins(args.dir, rows, agg, args.jenkins) if args.jenkins else None
     if args.out:
-        print(report.write(agg, args.out))
+        print(report.write(agg, args.out, args.lines, reference))
     else:
-        print(report.to_markdown(agg))
+        print(report.to_markdown(agg, reference))
     return 0
+
+
+#: Ranges of ``--jenkins K_t,M_t,C_t``: the track's equivalent stiffness (N/m), mass (kg)
+#: and damping (N s/m) under a wheel; a soft ballast to a slab, none to a few sleepers' worth.
+JENKINS_RANGES = (('K_t', 1.0e5, 1.0e11, 'N/m'), ('M_t', 0.0, 1.0e4, 'kg'),
+                  ('C_t', 0.0, 1.0e7, 'N s/m'))
+
+
+def _jenkins_arg(text: str) -> tuple[float, float, float]:
+    parts = text.split(',')
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) != len(JENKINS_RANGES):
+        raise argparse.ArgumentTypeError(f'{text!r} is not K_t,M_t,C_t: expected three numbers '
+                                         f'(N/m, kg, N s/m), e.g. 2.5e7,154,1.85e4')
+    try:
+        return tuple(bounded(f'{name}', v, low, high, unit)
+                     for v, (name, low, high, unit) in zip(values, JENKINS_RANGES))
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _jenkins(folder: str, rows: Sequence[Mapping[str, Any]], agg: report.Aggregate,
+             track: tuple[float, float, float]) -> report.Reference:
+    """The Jenkins P2 beside the sweep's values; a sweep without a vee dip is refused."""
+    ok = next((r for r in rows if r['status'] == sweep.OK), None)
+    if ok is None or ok.get('irregularity.dip_shape') != 'vee' or \
+            not ok.get('irregularity.dip_depth'):
+        shape = 'no case ran' if ok is None else \
+            f"irregularity.dip_shape={shown(ok.get('irregularity.dip_shape'))}, " \
+            f"irregularity.dip_depth={shown(ok.get('irregularity.dip_depth'))}"
+        raise ConfigError(f'--jenkins: {folder} has no vee dip ({shape}): the formula is the '
+                          f'P2 of a vee joint (irregularity.dip_shape=vee, dip_depth > 0)')
+    return report.jenkins_reference(rows, agg, *track)
 
 
 def _out_file(text: str) -> str:
@@ -173,6 +221,9 @@ def add_commands(subparsers: Any) -> None:
     p.add_argument('--batch-seconds', type=_batch_seconds, default=BATCH_SECONDS, metavar='S',
                    help=f'seconds of work one Dask task aims at: short cases run together '
                    f'(default {BATCH_SECONDS:g}; 0: one case per task)')
+    p.add_argument('--set', metavar='KEY=VALUE', action='append', default=[],
+                   help="a value over the sweep file's base for every case, e.g. --set "
+                   'track.support=sleepers (repeatable; not an axis)')
     p.add_argument('--dry-run', action='store_true',
                    help='validate the cases and say how many are stored, run nothing')
     p.set_defaults(func=cmd_sweep)
@@ -191,6 +242,13 @@ def add_commands(subparsers: Any) -> None:
                    'axis when --x is not given)')
     p.add_argument('--stat', choices=report.STATS, default='mean',
                    help='how the cases at a point are reduced (default: mean)')
+    p.add_argument('--lines', action='store_true',
+                   help='over two axes, plot one curve per value of --y against --x (default: '
+                   'a map)')
+    p.add_argument('--jenkins', metavar='K_t,M_t,C_t', type=_jenkins_arg,
+                   help="beside a vee joint's P2, the Jenkins et al. (1974) P2 with these track "
+                   'equivalents (N/m, kg, N s/m; docs/RESULTS.md gives them), each case with '
+                   'its own static load, wheelset mass, speed and dip angle 4 D/L_d')
     p.add_argument('--out', metavar='FILE', type=_out_file,
                    help='write FILE.md, FILE.csv or FILE.png instead of Markdown on stdout')
     p.set_defaults(func=cmd_report)

@@ -4,7 +4,9 @@ Rows are mappings with dotted schema keys, ``status`` and the summary fields of 
 rows of :func:`rail_mem_sim.study.sweep.read_rows`). :func:`aggregate` reduces them over
 every axis not shown (seeds, say) to one value per point of the shown axes; the field
 :data:`JUMP_PROBABILITY` is the share of cases there with loss of contact (``jump_count > 0``).
-Data in, text or PNG out: nothing here runs the model.
+Over two axes the plot is a map, or one curve per value of ``y`` (``lines``); a
+:class:`Reference` (the Jenkins P2 of a vee joint, :func:`jenkins_reference`) is drawn and
+tabled beside the values. Data in, text or PNG out: nothing here runs the model.
 """
 from __future__ import annotations
 
@@ -50,6 +52,40 @@ class Aggregate:
         return self.field if self.field == JUMP_PROBABILITY else f'{self.stat} {self.field}'
 
 
+@dataclass(frozen=True)
+class Reference:
+    """A reference beside an aggregate's values: ``values[(x, y)]`` at its points, ``name``
+    its column and legend, ``label`` what it is in full."""
+
+    name: str
+    label: str
+    values: dict[tuple[Any, Any], float]
+
+
+def jenkins_p2(p0: float, two_alpha: float, speed: float, m_u: float, k_t: float, m_t: float,
+               c_t: float) -> float:
+    """The P2 force (N) of Jenkins et al. (1974) at a dip of total angle ``two_alpha`` (rad):
+    P0 + 2a v sqrt(M_u/(M_u + M_t)) [1 - C_t pi / (4 sqrt(K_t (M_u + M_t)))] sqrt(K_t M_u),
+    with the track's equivalent stiffness, mass and damping (../shared/docs/MODEL.md §17)."""
+    return p0 + two_alpha * speed * math.sqrt(m_u / (m_u + m_t)) * (
+        1.0 - c_t * math.pi / (4.0 * math.sqrt(k_t * (m_u + m_t)))) * math.sqrt(k_t * m_u)
+
+
+def jenkins_reference(rows: Iterable[Mapping[str, Any]], agg: 'Aggregate', k_t: float,
+                      m_t: float, c_t: float) -> Reference:
+    """:func:`jenkins_p2` at every point of ``agg``, the mean over its successful rows, each
+    with its own static load, wheelset mass (M_u), speed and vee (2a = 4 D / L_d)."""
+    groups: dict[tuple[Any, Any], list[float]] = {}
+    for row in rows:
+        if row.get('status') == 'ok' and row.get('static_load_N') is not None:
+            two_alpha = 4.0 * row['irregularity.dip_depth'] / row['irregularity.dip_length']
+            groups.setdefault((row[agg.x], row[agg.y] if agg.y else None), []).append(
+                jenkins_p2(row['static_load_N'], two_alpha, row['vehicle.speed'],
+                           row['vehicle.wheelset_mass'], k_t, m_t, c_t))
+    label = f'Jenkins P2 (K_t {k_t:.3g} N/m, M_t {m_t:.3g} kg, C_t {c_t:.3g} N s/m)'
+    return Reference('Jenkins P2', label, {p: math.fsum(v) / len(v) for p, v in groups.items()})
+
+
 def _reduce(values: list, stat: str) -> Any:
     if not values:
         return None
@@ -85,49 +121,59 @@ def _text(value: Any) -> str:
     return f'{value:.4g}' if isinstance(value, float) else str(value)
 
 
-def to_markdown(agg: Aggregate) -> str:
-    """A row per value of ``x``, a column per value of ``y`` (or one column); the last line
-    says what the entries are and how many cases failed."""
+def to_markdown(agg: Aggregate, reference: Reference | None = None) -> str:
+    """A row per value of ``x``, a column per value of ``y`` (or one column), each followed
+    by the reference's; the last lines say what the entries are and how many cases failed."""
     ys = agg.ys
-    header = [agg.x] + ([f'{agg.y}={_text(v)}' for v in ys] if agg.y else [agg.label])
+    names = [f'{agg.y}={_text(v)}' for v in ys] if agg.y else [agg.label]
+    if reference:
+        names = [n for name in names for n in (name, f'{reference.name} {name}' if agg.y
+                                                else reference.name)]
+    header = [agg.x] + names
     lines = ['| ' + ' | '.join(header) + ' |', '|---' * len(header) + '|']
     for xv in agg.xs:
-        lines.append(f'| {_text(xv)} | ' + ' | '.join(
-            _text(agg.values.get((xv, yv))) for yv in ys) + ' |')
+        cells = [_text(agg.values.get((xv, yv))) for yv in ys]
+        if reference:
+            cells = [c for yv, cell in zip(ys, cells)
+                     for c in (cell, _text(reference.values.get((xv, yv))))]
+        lines.append(f'| {_text(xv)} | ' + ' | '.join(cells) + ' |')
     cases = sum(agg.counts.values())
     lines += ['', f'Entries: {agg.label} over {cases} successful case(s); '
               f'{sum(agg.failed.values())} failed.']
+    if reference:
+        lines.append(f'Reference: {reference.label}.')
     return '\n'.join(lines)
 
 
-def to_csv(agg: Aggregate) -> str:
-    """One row per point: the axes, the value, the successful and the failed cases."""
+def to_csv(agg: Aggregate, reference: Reference | None = None) -> str:
+    """One row per point: the axes, the value, the reference's, the successful and the
+    failed cases."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator='\n')
-    writer.writerow([agg.x] + ([agg.y] if agg.y else []) + [agg.label, 'cases', 'failed'])
+    extra = [reference.name] if reference else []
+    writer.writerow([agg.x] + ([agg.y] if agg.y else []) + [agg.label] + extra +
+                    ['cases', 'failed'])
     for xv in agg.xs:
         for yv in agg.ys:
             if (xv, yv) in agg.counts:
-                writer.writerow([xv] + ([yv] if agg.y else []) + [
-                    '' if agg.values[xv, yv] is None else agg.values[xv, yv],
-                    agg.counts[xv, yv], agg.failed[xv, yv]])
+                value = agg.values[xv, yv]
+                ref = [reference.values.get((xv, yv), '')] if reference else []
+                writer.writerow([xv] + ([yv] if agg.y else []) +
+                                ['' if value is None else value] + ref +
+                                [agg.counts[xv, yv], agg.failed[xv, yv]])
     return out.getvalue()
 
 
-def plot(agg: Aggregate, path: str | Path, title: str | None = None) -> Path:
-    """A line of the value against ``x`` (one axis) or a map over ``x`` and ``y`` (two), PNG."""
+def plot(agg: Aggregate, path: str | Path, title: str | None = None, lines: bool = False,
+         reference: Reference | None = None) -> Path:
+    """A line of the value against ``x`` (one axis), a map over ``x`` and ``y`` (two) or, with
+    ``lines``, one curve per value of ``y``; the reference dashed beside each curve; PNG."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    import numpy as np
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    if agg.y is None:
-        xs = agg.xs
-        ax.plot(xs, [np.nan if agg.values[x, None] is None else agg.values[x, None]
-                     for x in xs], 'o-')
-        ax.set_xlabel(agg.x)
-        ax.set_ylabel(agg.label)
-        ax.grid(True, alpha=0.3)
+    if agg.y is None or lines:
+        _draw_lines(ax, agg, reference)
     else:
         _draw_map(ax, agg, plt)
     ax.set_title(title or agg.label)
@@ -135,6 +181,28 @@ def plot(agg: Aggregate, path: str | Path, title: str | None = None) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return Path(path)
+
+
+def _draw_lines(ax, agg: Aggregate, reference: Reference | None) -> None:
+    """The value against ``x``, one curve per value of ``y``, the reference dashed in the
+    curve's colour; a curve is labelled by its ``y`` (no legend for one axis alone)."""
+    import numpy as np
+    xs = agg.xs
+
+    def values(of: Mapping[tuple[Any, Any], Any], yv: Any) -> list[float]:
+        return [np.nan if of.get((x, yv)) is None else float(of[x, yv]) for x in xs]
+
+    for yv in agg.ys:
+        name = f'{agg.y}={_text(yv)}' if agg.y else agg.label
+        line, = ax.plot(xs, values(agg.values, yv), 'o-', label=name if agg.y else None)
+        if reference:
+            ax.plot(xs, values(reference.values, yv), '--', color=line.get_color(),
+                    label=f'{reference.name}, {name}' if agg.y else reference.name)
+    ax.set_xlabel(agg.x)
+    ax.set_ylabel(agg.label)
+    ax.grid(True, alpha=0.3)
+    if agg.y or reference:
+        ax.legend(fontsize=8)
 
 
 def _draw_map(ax, agg: Aggregate, plt) -> None:
@@ -156,18 +224,24 @@ def _draw_map(ax, agg: Aggregate, plt) -> None:
     ax.set_ylabel(agg.y)
 
 
-def write(agg: Aggregate, path: str | Path) -> Path:
-    """The aggregate as ``.md``, ``.csv`` or ``.png`` by the file's suffix."""
+def write(agg: Aggregate, path: str | Path, lines: bool = False,
+          reference: Reference | None = None) -> Path:
+    """The aggregate (and the reference beside it) as ``.md``, ``.csv`` or ``.png`` by the
+    file's suffix; ``lines``: a plot over two axes is one curve per ``y``, not a map."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == '.png':
-        return plot(agg, path)
-    text = {'.md': to_markdown, '.csv': to_csv}[suffix](agg)
+        return plot(agg, path, lines=lines, reference=reference)
+    text = {'.md': to_markdown, '.csv': to_csv}[suffix](agg, reference)
     path.write_text(text if text.endswith('\n') else text + '\n', encoding='utf-8')
     return path
 
 
 def numeric_fields(rows: Sequence[Mapping[str, Any]]) -> list[str]:
-    """Fields a report can show: those of the first successful row, plus the derived one."""
-    ok = next((r for r in rows if r.get('status') == 'ok'), {})
-    return [k for k, v in ok.items() if isinstance(v, (int, float, str))] + [JUMP_PROBABILITY]
+    """Fields a report can show: those with a number or text in a successful row (a P2 may
+    be missing in some), plus the derived one."""
+    fields: dict[str, None] = {}
+    for row in rows:
+        if row.get('status') == 'ok':
+            fields.update((k, None) for k, v in row.items() if isinstance(v, (int, float, str)))
+    return list(fields) + [JUMP_PROBABILITY]

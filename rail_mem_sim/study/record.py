@@ -8,13 +8,30 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from rail_mem_sim.cases.grids import case_label
-from rail_mem_sim.model.defects import has_defect, impacts
+from rail_mem_sim.model.defects import flat_of, has_defect, impacts
 from rail_mem_sim.model.jumps import summarize
 from rail_mem_sim.model.params import analysis_layout
 
 #: Per-wheel entries of the summary's ``wheels`` list.
 WHEEL_KEYS = ('offset_m', 'static_load_N', 'max_contact_force_N', 'min_contact_force_N', 'daf',
               'jump_count', 'jump_class', 'jump_positions_m')
+#: Flat columns of a sweep row from the summary's impacts (docs/SWEEPS.md): column -> (entry
+#: key, Parquet kind). ``impact_*`` are the first impact of the defect's wheel (the flat's
+#: wheel, else the leading one, the first over a dip); ``p1_*``, ``p2_*`` its first dip passage.
+IMPACT_COLUMNS = {
+    'impact_kind': ('kind', 'string'), 'impact_position_m': ('position_m', 'float64'),
+    'impact_peak_force_N': ('peak_force_N', 'float64'),
+    'impact_peak_time_s': ('peak_time_s', 'float64'),
+    'impact_min_force_N': ('min_force_N', 'float64'),
+    'impact_contact_lost': ('contact_lost', 'bool'),
+    'impact_contact_lost_s': ('contact_lost_s', 'float64'),
+}
+DIP_COLUMNS = {'p1_N': ('p1_N', 'float64'), 'p1_time_s': ('p1_time_s', 'float64'),
+               'p2_N': ('p2_N', 'float64'), 'p2_time_s': ('p2_time_s', 'float64')}
+#: Every column :func:`impact_columns` gives, with its Parquet kind (``impact_wheel``: which
+#: wheel, ``impact_count``: the impacts of all wheels in the run).
+IMPACT_TYPES = {'impact_wheel': 'int64', 'impact_count': 'int64',
+                **{c: kind for c, (_, kind) in {**IMPACT_COLUMNS, **DIP_COLUMNS}.items()}}
 
 
 @dataclass
@@ -74,6 +91,25 @@ def summarize_wheels(config: Mapping[str, Any], arrays: Mapping[str, np.ndarray]
         for wheel, entries in zip(summary['wheels'], found):
             wheel['impacts'] = entries
     return summary
+
+
+def impact_columns(config: Mapping[str, Any], summary: Mapping[str, Any]) -> dict[str, Any]:
+    """The scalar columns of :data:`IMPACT_TYPES` from a summary's ``wheels[i].impacts``: the
+    first impact of the defect's wheel, and P1, P2 of its first dip passage; None where the
+    run has no defect, the record holds no whole passage, or the entry lacks the value."""
+    columns: dict[str, Any] = dict.fromkeys(IMPACT_TYPES)
+    wheels = summary.get('wheels') or []
+    if not any('impacts' in w for w in wheels):
+        return columns
+    length, *_, wheel = flat_of(config)
+    wheel = wheel if length > 0.0 and wheel < len(wheels) else 0
+    found = wheels[wheel].get('impacts', [])
+    columns.update(impact_wheel=wheel, impact_count=sum(len(w.get('impacts', [])) for w in wheels))
+    dips = [e for e in found if e.get('kind') == 'dip']
+    for names, entry in ((IMPACT_COLUMNS, found[0] if found else {}),
+                         (DIP_COLUMNS, dips[0] if dips else {})):
+        columns.update({c: entry.get(key) for c, (key, _) in names.items()})
+    return columns
 
 
 def _extreme(pick, summaries: Sequence[Mapping[str, Any]], key: str) -> float:

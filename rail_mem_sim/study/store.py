@@ -18,14 +18,16 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from rail_mem_sim.cases.sweeps import Case, SweepSpec, fixed_values, model_version
 from rail_mem_sim.model.params import SCHEMA, ConfigError, clip, shown
+from rail_mem_sim.study.record import IMPACT_TYPES
 
-#: Summary fields of ``run`` and their Parquet types: every part file has them all, null where
-#: a case failed, so any part's schema is the dataset's.
+#: Summary fields of ``run`` and their Parquet types, with the flat impact columns of
+#: :data:`~rail_mem_sim.study.record.IMPACT_TYPES`: every part file has them all, null where a
+#: case failed or has no defect, so any part's schema is the dataset's.
 SUMMARY_TYPES = {
     'static_load_N': 'float64', 'daf': 'float64', 'max_contact_force_N': 'float64',
     'min_contact_force_N': 'float64', 'jump_count': 'int64', 'jump_class': 'string',
     'jump_positions_m': 'list<float64>', 'episodes': 'json', 'window_start_m': 'float64',
-    'window_end_m': 'float64', 'steps': 'int64', 'wall_time_s': 'float64',
+    'window_end_m': 'float64', 'steps': 'int64', 'wall_time_s': 'float64', **IMPACT_TYPES,
 }
 #: Columns that say which case a row is and how it went.
 CASE_COLUMNS = ('case_key', 'case_index', 'status', 'error', 'model_version')

@@ -17,6 +17,7 @@ from rail_mem_sim.cases.sweeps import (MAX_CASES, MODES, Case, SweepSpec, axis_v
 from rail_mem_sim.model.params import ConfigWarning, clip, run_steps
 from rail_mem_sim.progress import said_once
 from rail_mem_sim.study.engine import Engine
+from rail_mem_sim.study.record import impact_columns
 from rail_mem_sim.study.store import (CASE_COLUMNS, CASES_DIR, FAILED, META_FILE, OK,
                                       SUMMARY_TYPES, ResultStore, check_same_sweep, column_kinds,
                                       dataset, read_keys, read_meta, read_rows, sweep_meta,
@@ -51,7 +52,7 @@ def run_case(case: Case) -> dict[str, Any]:
     if summary.get('max_contact_force_N') is None:
         return {**row, **summary, 'status': FAILED,
                 'error': 'diverged: the contact force is not finite (NaN or inf)'}
-    return {**row, **summary}
+    return {**row, **summary, **impact_columns(case.config, summary)}
 
 
 def _case_columns(case: Case) -> dict[str, Any]:
