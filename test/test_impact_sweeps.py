@@ -90,7 +90,7 @@ def test_vee_p1_p2_are_row_columns_and_the_report_sets_jenkins_beside_p2(tmp_pat
     assert out.splitlines()[0] == '| vehicle.speed | mean p2_N | Jenkins P2 |'
     assert f"| 20 | {row['p2_N']:.4g} | {jenkins:.4g} |" in out
     assert cli.main(['sweep-report', str(tmp_path), '--jenkins', '2.5e7,154,1.85e4', '--out',
-                     str(tmp_path / 'vee.png')]) == 0
+                     str(tmp_path / 'vee.png'), '--title', r'$\frac{$ P2']) == 0   # plain text
     assert (tmp_path / 'vee.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     with pytest.raises(SystemExit) as bad:                  # argparse: usage and one line
         cli.main(['sweep-report', str(tmp_path), '--jenkins', '0,154,1.85e4'])

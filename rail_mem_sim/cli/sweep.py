@@ -152,7 +152,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     agg = report.aggregate(rows, field, x, y, args.stat)
     reference = _jenkins(args.dir, rows, agg, args.jenkins) if args.jenkins else None
     if args.out:
-        print(report.write(agg, args.out, args.lines, reference))
+        print(report.write(agg, args.out, args.lines, reference, args.title))
     else:
         print(report.to_markdown(agg, reference))
     return 0
@@ -249,6 +249,7 @@ def add_commands(subparsers: Any) -> None:
                    help="beside a vee joint's P2, the Jenkins et al. (1974) P2 with these track "
                    'equivalents (N/m, kg, N s/m; docs/RESULTS.md gives them), each case with '
                    'its own static load, wheelset mass, speed and dip angle 4 D/L_d')
+    p.add_argument('--title', help="the plot's title (default: the statistic and the field)")
     p.add_argument('--out', metavar='FILE', type=_out_file,
                    help='write FILE.md, FILE.csv or FILE.png instead of Markdown on stdout')
     p.set_defaults(func=cmd_report)

@@ -176,7 +176,7 @@ def plot(agg: Aggregate, path: str | Path, title: str | None = None, lines: bool
         _draw_lines(ax, agg, reference)
     else:
         _draw_map(ax, agg, plt)
-    ax.set_title(title or agg.label)
+    ax.set_title(title or agg.label, parse_math=False)   # a user's title is plain text
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -185,7 +185,7 @@ def plot(agg: Aggregate, path: str | Path, title: str | None = None, lines: bool
 
 def _draw_lines(ax, agg: Aggregate, reference: Reference | None) -> None:
     """The value against ``x``, one curve per value of ``y``, the reference dashed in the
-    curve's colour; a curve is labelled by its ``y`` (no legend for one axis alone)."""
+    curve's colour; a curve is labelled by its ``y`` (no legend for one curve alone)."""
     import numpy as np
     xs = agg.xs
 
@@ -194,7 +194,7 @@ def _draw_lines(ax, agg: Aggregate, reference: Reference | None) -> None:
 
     for yv in agg.ys:
         name = f'{agg.y}={_text(yv)}' if agg.y else agg.label
-        line, = ax.plot(xs, values(agg.values, yv), 'o-', label=name if agg.y else None)
+        line, = ax.plot(xs, values(agg.values, yv), 'o-', label=name)
         if reference:
             ax.plot(xs, values(reference.values, yv), '--', color=line.get_color(),
                     label=f'{reference.name}, {name}' if agg.y else reference.name)
@@ -225,13 +225,14 @@ def _draw_map(ax, agg: Aggregate, plt) -> None:
 
 
 def write(agg: Aggregate, path: str | Path, lines: bool = False,
-          reference: Reference | None = None) -> Path:
+          reference: Reference | None = None, title: str | None = None) -> Path:
     """The aggregate (and the reference beside it) as ``.md``, ``.csv`` or ``.png`` by the
-    file's suffix; ``lines``: a plot over two axes is one curve per ``y``, not a map."""
+    file's suffix; ``lines``: a plot over two axes is one curve per ``y``, not a map;
+    ``title``: the plot's (default: what the values are)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == '.png':
-        return plot(agg, path, lines=lines, reference=reference)
+        return plot(agg, path, title, lines, reference)
     text = {'.md': to_markdown, '.csv': to_csv}[suffix](agg, reference)
     path.write_text(text if text.endswith('\n') else text + '\n', encoding='utf-8')
     return path
