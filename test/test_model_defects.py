@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from ground_frame import GroundFrameTrack, Wheel
-from rail_mem_sim.model import defects
+from rail_mem_sim.model import defects, refine
+from rail_mem_sim.model.newmark import NewmarkConstants
 from rail_mem_sim.model.irregularity import flat_drop, railhead, railhead_from_config, railhead_heights
 from rail_mem_sim.model.params import ConfigError, load_config, validate
 from rail_mem_sim.model.seats import SleeperTrack
@@ -169,16 +170,57 @@ def test_halving_the_fine_step_changes_the_peak_impact_force_by_less_than_1_perc
     assert abs(peaks[0] / peaks[1] - 1.0) < 0.01
 
 
-def test_the_refined_run_equals_the_run_at_the_fine_step_throughout():
-    # three impacts at 90 m/s on a mesh long enough (200 m) that the waves an impact sends
-    # out do not come back from the clamped ends before the next one (docs/THEORY.md §16)
-    flat = {'vehicle.speed': 90.0, 'wheel.flat_length': 0.05, 'wheel.flat_position': 1.0,
-            'solver.distance': 1.0 + 3.2 * 2.89, 'mesh.length': 200.0}
-    cfg, _, refined = _run(**flat)
-    fine = _run(**flat, **{'solver.dt': 2e-5})[2]
-    assert len(refined) < 0.3 * len(fine)
-    p_refined, p_fine = _peaks(cfg, refined), _peaks(cfg, fine)
-    assert len(p_refined) == 3 and np.abs(p_refined[:, 0] / p_fine[:, 0] - 1.0).max() < 0.01
+@pytest.mark.parametrize('speed', [30.0, 90.0])
+def test_the_refined_run_equals_the_run_at_the_fine_step_throughout(speed):
+    # ten impacts on the default mesh: the waves each one sends out leave through the absorbing
+    # ends (docs/THEORY.md §16), so the coarse steps between impacts meet no echo of the last
+    # one; every impact of the refined run within 1 % of the run at the fine step throughout.
+    # With clamped ends the echoes come back between the fine windows: off by more than that
+    flat = {'vehicle.speed': speed, 'wheel.flat_length': 0.05, 'wheel.flat_position': 1.0,
+            'solver.distance': 1.0 + 10.2 * 2.89}
+    worst = {}
+    for kind in ('auto', 'clamped'):
+        cfg, _, refined = _run(**flat, **{'mesh.ends': kind})
+        fine = _run(**flat, **{'mesh.ends': kind, 'solver.dt': 2e-5})[2]
+        assert len(refined) < 0.3 * len(fine)
+        p_refined, p_fine = _peaks(cfg, refined), _peaks(cfg, fine)
+        assert len(p_refined) == len(p_fine) == 10
+        worst[kind] = np.abs(p_refined[:, 0] / p_fine[:, 0] - 1.0).max()
+    assert worst['auto'] < 0.01 < worst['clamped']
+
+
+def test_a_wheel_in_the_air_goes_at_the_medium_step_and_lands_at_the_fine_step():
+    # 30 m/s, a 50 mm flat: the wheel flies about 3 ms (two flights). Fine steps of 20 us where
+    # it touches, medium ones of 100 us in the air and before the flat within its first step of
+    # solver.dt; every landing at the fine step; every record on the fine grid
+    cfg, model, batch = _run(**{'vehicle.speed': 30.0, 'wheel.flat_length': 0.05,
+                                'wheel.flat_position': 1.0, 'solver.distance': 4.0})
+    m1, m2 = defects.levels(cfg, 30.0)
+    assert (m1, m2) == (5, 5)
+    dt = np.diff(batch.time, prepend=0.0)
+    fine, medium = cfg['solver.dt'] / 25, cfg['solver.dt'] / 5
+    kinds = {'fine': np.isclose(dt, fine, rtol=1e-6), 'medium': np.isclose(dt, medium, rtol=1e-6),
+             'coarse': np.isclose(dt, cfg['solver.dt'], rtol=1e-6)}
+    assert sum(kinds.values()).astype(bool).all()
+    lost = ~batch.in_contact
+    landings = np.flatnonzero(lost[:-1] & ~lost[1:]) + 1
+    assert len(landings) >= 2 and kinds['fine'][landings].all()
+    assert kinds['medium'][lost].sum() > 0.5 * lost.sum()
+    assert np.abs(batch.time / fine - np.round(batch.time / fine)).max() < 1e-6
+    assert model.intervals == round(batch.time[-1] / cfg['solver.dt'])
+
+
+def test_a_change_of_step_keeps_displacement_velocity_and_acceleration():
+    # the compiled history map of refine.switch against newmark's own recovery and history
+    rng = np.random.default_rng(7)
+    u, big_p, big_q = rng.standard_normal((3, 50))
+    for old_dt, new_dt in ((5e-4, 2e-5), (1e-4, 5e-4), (3e-5, 3e-5)):
+        old, new = NewmarkConstants(old_dt), NewmarkConstants(new_dt)
+        velocity, acceleration = old.rates(u, big_p, big_q)
+        expected = new.history(u, velocity, acceleration)
+        got = np.array([refine._rescaled(u[i], big_p[i], big_q[i], new_dt / old_dt) for i in range(50)]).T
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+        assert np.allclose(new.rates(u, *got), (velocity, acceleration), rtol=1e-9, atol=1e-6)
 
 
 # -- sleepers, the vee dip and the ground frame ---------------------------------------------------

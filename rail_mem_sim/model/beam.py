@@ -15,7 +15,8 @@ the foundation acts on the deflection through that element's shape functions.
 
 The Newmark effective matrix ``K + c_v C + c_a M`` and the damping matrix are kept as
 speed-independent band parts (:mod:`.kernel` combines them per step); ``M`` and the constant
-parts are assembled here once per configuration. Both ends are clamped.
+parts are assembled here once per configuration. Both ends are clamped, with absorbing layers
+before them where :mod:`.ends` puts them.
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ from .hermite import COEF, RailElement, derivative, element_integrals, euler_ber
 from .layout import mesh_nodes, resolved
 from .newmark import NewmarkConstants
 from .timoshenko import timoshenko_element
+from .ends import absorbing_layer
 
 
 def rail_element(cfg, length: float) -> RailElement:
@@ -109,7 +111,8 @@ class MovingElementRail:
             integrals=np.ascontiguousarray(np.concatenate([np.stack([nn_poly, ndn_poly]), whole], axis=1)),
             free=free, segments=np.zeros((2, 1)), points=np.zeros(0), rel=np.zeros(0),
             lu=np.zeros((n, banded.WIDTH)), inv=np.zeros(n), contact_dofs=dofs,
-            solutions=np.zeros((1 + w, n)), compliance=np.zeros((w, w)), pq=np.zeros(2 * n))
+            solutions=np.zeros((1 + w, n)), compliance=np.zeros((w, w)), pq=np.zeros(2 * n),
+            layer=absorbing_layer(cfg, self.nodes, self.nodes[wheel_nodes]))
         for part, block in ((kernel.S2, el.inertial('dNdN', lambda rho: -rho)),
                             (kernel.S3, el.inertial('NdN', lambda rho: -rho)),
                             (kernel.D1, el.inertial('NdN', lambda rho: -2.0 * rho)),

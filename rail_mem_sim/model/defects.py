@@ -96,12 +96,27 @@ def fine_divisions(dt: float, speed: float, length: float, steps: int, largest: 
     return max(1, math.ceil(max(dt * steps * speed / length, dt / largest) * (1.0 - 1e-12)))
 
 
-def divisions(cfg: Mapping[str, Any], speed: float) -> int:
-    """``m`` of the configuration at ``speed`` (m/s): 1 without a refined defect."""
+#: Fine steps in a medium one (:mod:`.refine`): a wheel in the air, and the parts of a window's
+#: first and last steps of solver.dt before and after the defect, go at five fine steps.
+MEDIUM = 5
+
+
+def levels(cfg: Mapping[str, Any], speed: float) -> tuple[int, int]:
+    """``(m1, m2)``: the medium step ``solver.dt/m1`` and the fine step ``solver.dt/(m1 m2)`` at
+    ``speed`` (m/s), ``m1 m2`` the least multiple of ``m2 = min(MEDIUM, m)`` at or above the ``m``
+    of :func:`fine_divisions`; ``(1, 1)`` without a refined defect."""
     if not refined(cfg):
-        return 1
-    return fine_divisions(cfg['solver.dt'], speed, shortest_defect(cfg)[1], cfg['solver.defect_steps'],
-                          cfg['solver.defect_dt'])
+        return 1, 1
+    m = fine_divisions(cfg['solver.dt'], speed, shortest_defect(cfg)[1], cfg['solver.defect_steps'],
+                       cfg['solver.defect_dt'])
+    fine = min(MEDIUM, m)
+    return -(-m // fine), fine
+
+
+def divisions(cfg: Mapping[str, Any], speed: float) -> int:
+    """``m``: the fine step is ``solver.dt / m`` at ``speed`` (m/s); 1 without a refined defect."""
+    m1, m2 = levels(cfg, speed)
+    return m1 * m2
 
 
 def fine_after(cfg: Mapping[str, Any], wheels: int) -> float:
@@ -142,24 +157,6 @@ def next_passage(cfg: Mapping[str, Any], offsets, s: float, horizon: float) -> P
     """The first passage that ends after ``s`` and starts within ``horizon`` (m) of it."""
     found = passages(cfg, offsets, s, s + horizon, first=True)
     return found[0] if found else None
-
-
-# -- a change of step ----------------------------------------------------------------------
-def rescale_history(old, new, u: np.ndarray, big_p: np.ndarray, big_q: np.ndarray) -> None:
-    """Carry a scaled Newmark history ``(P, Q)`` (:mod:`.newmark`) of displacements ``u``
-    from the step of ``old`` to that of ``new`` (:class:`~.newmark.NewmarkConstants`), in
-    place: the displacement, velocity and acceleration it stands for are kept exactly."""
-    velocity, acceleration = old.rates(u, big_p, big_q)
-    big_p[:], big_q[:] = new.history(u, velocity, acceleration)
-
-
-def rescale_vehicle(old, new, history: np.ndarray, previous: np.ndarray) -> None:
-    """:func:`rescale_history` for a vehicle's ``[P; Q]`` and the one before (its
-    displacement is ``Q + Q_before``, :class:`~.vehicle.LinearVehicle`), in place."""
-    n = history.shape[0] // 2
-    y = history[n:] + previous[n:]
-    rescale_history(old, new, y, history[:n], history[n:])
-    previous[:n], previous[n:] = history[n:] - history[:n], y - history[n:]
 
 
 # -- the impacts ---------------------------------------------------------------------------

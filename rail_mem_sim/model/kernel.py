@@ -70,8 +70,10 @@ from .sleepers import add_seats, move_window, recover_seats, restore_band
 #: Rows of :attr:`RailState.bands`: the parts, then the current effective and damping bands.
 S0, S1, S2, S3, D0, D1, MASS, EFF, DAMP = range(9)
 #: Constants in :attr:`RailState.par` / step parameters in the ``par`` vector of :func:`advance`.
+#: ``P_BAND_SPEED``/``P_BAND_ACCEL``: the ``(v, a)`` the effective band is combined at (a model
+#: that changes its step, :mod:`.refine`, re-combines a step's band when they are stale).
 (P_DT, P_CV, P_MASS_SCALE, P_DAMPING_SCALE, P_REAR, P_LENGTH, P_MAX_ACCEL, P_DISTANCE,
- P_LAW, N_PAR) = range(10)
+ P_LAW, P_BAND_SPEED, P_BAND_ACCEL, N_PAR) = range(12)
 #: Entries of the mutable ``state`` vector of :func:`advance`.
 (T_TIME, T_POSITION, T_SPEED, T_ACCEL, T_TARGET, T_FORCE, T_DELTA, T_AMPLITUDE, N_STATE) = range(9)
 LAW_MOVING_FORCE, LAW_HERTZ, LAW_LINEAR = 0, 1, 2
@@ -108,6 +110,7 @@ class RailState(NamedTuple):
     solutions: np.ndarray      # (1 + wheels, n) rail displacement u, unit responses g_w
     compliance: np.ndarray     # (wheels, wheels) rail compliance at the contact DOFs (m/N)
     pq: np.ndarray             # (2 n,) scaled Newmark history [P, Q]
+    layer: np.ndarray          # (E,) damping of the absorbing ends per element (N s/m^2)
 
     @property
     def u(self) -> np.ndarray:
@@ -146,6 +149,12 @@ def refresh_elements(rail, c_v, first, last):
                 parts[0, e, a, b] = beam[0, a, b] + found[0, e, a, b] + c_v * found[1, e, a, b]
                 parts[1, e, a, b] = beam[1, a, b] - found[2, e, a, b]
                 parts[2, e, a, b] = found[1, e, a, b]
+        if rail.layer[e] != 0.0:        # absorbing ends (:mod:`.ends`): damping alone
+            for a in range(4):
+                for b in range(4):
+                    extra = rail.layer[e] * rail.integrals[0, 7, a, b]
+                    parts[0, e, a, b] += c_v * extra
+                    parts[2, e, a, b] += extra
     lo, hi = 2 * first, min(2 * last + 3, rail.free.shape[0] - 1)
     assemble_rows(rail.bands[S0], rail.parts[0], rail.free, lo, hi)
     assemble_rows(rail.bands[S1], rail.parts[1], rail.free, lo, hi)
@@ -278,6 +287,69 @@ def _update_history(u, pq):
 
 
 @jit
+def step(rail, vehicle, par, state, wheels, spec, terms, forces, z, railheads, deltas, wheelset,
+         work, seats=None):
+    """One step of ``par[P_DT]``: the rail, the railhead under every wheel, the contacts and the
+    vehicle (module docstring), ``state`` moved on. ``z, railheads, deltas, wheelset, work``:
+    scratch of :func:`advance`, the last three hold the step's per-wheel values after it.
+    Returns -1, the column of a zero pivot, or :data:`NOT_CONVERGED`."""
+    dt, law, w = par[P_DT], int(par[P_LAW]), forces.shape[0]
+    accel, speed = _ramp(par, state)
+    position = state[T_POSITION] + state[T_SPEED] * dt + 0.5 * accel * dt * dt
+    changed = accel != state[T_ACCEL] or speed != state[T_SPEED]
+    state[T_SPEED], state[T_ACCEL] = speed, accel
+    par[P_BAND_SPEED], par[P_BAND_ACCEL] = speed, accel
+    bad = rail_step(rail, par, position, speed, accel, changed, seats)
+    if bad >= 0:
+        return bad
+    for i in range(w):
+        x = position + wheels[i, W_OFFSET]
+        railheads[i] = _railhead(x, spec, terms)
+        if wheels[i, W_FLAT_LENGTH] > 0.0:      # the wheel's flat shortens its radius
+            railheads[i] -= _flat_drop(x, wheels[i, W_FLAT_LENGTH], wheels[i, W_FLAT_DEPTH],
+                                       wheels[i, W_FLAT_START], wheels[i, W_FLAT_PERIOD])
+    if law == LAW_MOVING_FORCE:
+        for i in range(w):
+            forces[i], deltas[i], wheelset[i] = wheels[i, W_STATIC_LOAD], math.nan, math.nan
+    elif _contacts(rail, vehicle, wheels, law, z, railheads, forces, deltas, wheelset,
+                   work) < 0:
+        return NOT_CONVERGED
+    u = rail.solutions[0]
+    superpose(u, rail.solutions[1:], forces)
+    if seats is not None:
+        recover_seats(seats, u, state[T_TIME] + dt)
+    _update_history(u, rail.pq)
+    state[T_POSITION], state[T_TIME] = position, state[T_TIME] + dt
+    state[T_FORCE], state[T_DELTA] = forces[0], deltas[0]
+    return -1
+
+
+@jit
+def record(rail, state, law, forces, deltas, railheads, wheelset, out, wheel_out, k):
+    """The step just taken into column ``k`` of ``out`` and ``wheel_out`` (:func:`advance`)."""
+    u = rail.solutions[0]
+    for i in range(forces.shape[0]):
+        in_contact = law == LAW_MOVING_FORCE or deltas[i] > 0.0
+        wheel_out[R_FORCE, k, i], wheel_out[R_DELTA, k, i] = forces[i], deltas[i]
+        wheel_out[R_CONTACT, k, i] = 1.0 if in_contact else 0.0
+        wheel_out[R_RAILHEAD, k, i] = railheads[i]
+        wheel_out[R_RAIL, k, i] = u[rail.contact_dofs[i]]
+        wheel_out[R_WHEELSET, k, i] = wheelset[i]
+    values = (state[T_TIME], state[T_POSITION], state[T_SPEED], forces[0], deltas[0], railheads[0],
+              wheel_out[R_CONTACT, k, 0], u[rail.contact_dofs[0]], wheelset[0])
+    for row in range(OUT_ROWS):
+        out[row, k] = values[row]
+
+
+@jit
+def scratch(vehicle, wheels):
+    """The scratch arrays of :func:`step`: ``z, railheads, deltas, wheelset, work``."""
+    w = wheels.shape[0]
+    return (np.zeros(vehicle.step_map.shape[0]), np.zeros(w), np.zeros(w), np.zeros(w),
+            np.zeros((1 + w, w)))
+
+
+@jit
 def advance(rail, vehicle, par, state, wheels, spec, terms, forces, out, wheel_out, n_steps,
             seats=None):
     """Up to ``n_steps`` steps, stopping at ``par[P_DISTANCE]``; step ``k`` of the leading
@@ -288,49 +360,15 @@ def advance(rail, vehicle, par, state, wheels, spec, terms, forces, out, wheel_o
     ``state[T_AMPLITUDE]`` each call; ``forces``: the contact forces of the last step (the
     first guess of the coupled solve), updated. Returns ``(steps done, code)``: code -1, the
     column of a zero pivot, or :data:`NOT_CONVERGED`."""
-    dt, law, w = par[P_DT], int(par[P_LAW]), forces.shape[0]
-    z = np.zeros(vehicle.step_map.shape[0])
-    railheads, deltas, wheelset = np.zeros(w), np.zeros(w), np.zeros(w)
-    work = np.zeros((1 + w, w))
+    law = int(par[P_LAW])
+    z, railheads, deltas, wheelset, work = scratch(vehicle, wheels)
     spec[I_AMPLITUDE] = state[T_AMPLITUDE]
     for k in range(n_steps):
         if state[T_POSITION] >= par[P_DISTANCE] - 1e-9:
             return k, -1
-        accel, speed = _ramp(par, state)
-        position = state[T_POSITION] + state[T_SPEED] * dt + 0.5 * accel * dt * dt
-        changed = accel != state[T_ACCEL] or speed != state[T_SPEED]
-        state[T_SPEED], state[T_ACCEL] = speed, accel
-        bad = rail_step(rail, par, position, speed, accel, changed, seats)
-        if bad >= 0:
+        bad = step(rail, vehicle, par, state, wheels, spec, terms, forces, z, railheads, deltas,
+                   wheelset, work, seats)
+        if bad != -1:
             return k, bad
-        for i in range(w):
-            x = position + wheels[i, W_OFFSET]
-            railheads[i] = _railhead(x, spec, terms)
-            if wheels[i, W_FLAT_LENGTH] > 0.0:      # the wheel's flat shortens its radius
-                railheads[i] -= _flat_drop(x, wheels[i, W_FLAT_LENGTH], wheels[i, W_FLAT_DEPTH],
-                                           wheels[i, W_FLAT_START], wheels[i, W_FLAT_PERIOD])
-        if law == LAW_MOVING_FORCE:
-            for i in range(w):
-                forces[i], deltas[i], wheelset[i] = wheels[i, W_STATIC_LOAD], math.nan, math.nan
-        elif _contacts(rail, vehicle, wheels, law, z, railheads, forces, deltas, wheelset,
-                       work) < 0:
-            return k, NOT_CONVERGED
-        u = rail.solutions[0]
-        superpose(u, rail.solutions[1:], forces)
-        if seats is not None:
-            recover_seats(seats, u, state[T_TIME] + dt)
-        _update_history(u, rail.pq)
-        state[T_POSITION], state[T_TIME] = position, state[T_TIME] + dt
-        state[T_FORCE], state[T_DELTA] = forces[0], deltas[0]
-        for i in range(w):
-            in_contact = law == LAW_MOVING_FORCE or deltas[i] > 0.0
-            wheel_out[R_FORCE, k, i], wheel_out[R_DELTA, k, i] = forces[i], deltas[i]
-            wheel_out[R_CONTACT, k, i] = 1.0 if in_contact else 0.0
-            wheel_out[R_RAILHEAD, k, i] = railheads[i]
-            wheel_out[R_RAIL, k, i] = u[rail.contact_dofs[i]]
-            wheel_out[R_WHEELSET, k, i] = wheelset[i]
-        record = (state[T_TIME], position, speed, forces[0], deltas[0], railheads[0],
-                  wheel_out[R_CONTACT, k, 0], u[rail.contact_dofs[0]], wheelset[0])
-        for row in range(OUT_ROWS):
-            out[row, k] = record[row]
+        record(rail, state, law, forces, deltas, railheads, wheelset, out, wheel_out, k)
     return n_steps, -1

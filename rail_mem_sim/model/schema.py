@@ -286,6 +286,11 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
     _p('mesh.elements', 'int', 0, '',
        "Number of equal elements; 0 = automatic: elements of 0.1 m (600 for 60 m, the paper's)",
        minimum=0, maximum=100000),
+    _p('mesh.ends', 'str', 'auto', '',
+       'The mesh ends: clamped, or absorbing layers in the outer half of each margin before the '
+       'clamps (docs/THEORY.md §16); auto: absorbing on a continuous track while a wheel flat or '
+       'a vee dip passes at the fine step, clamped otherwise',
+       choices=('auto', 'clamped', 'absorbing')),
     _p('solver.dt', 'float', 0.0005, 's', 'Newmark time step', minimum=1.0e-6, maximum=0.01,
        why='below 1 us the Newmark mass term 4 m/dt^2 swamps the stiffness digits'),
     _p('solver.defect_steps', 'int', 20, '',

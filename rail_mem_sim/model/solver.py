@@ -15,7 +15,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from . import banded, defects, kernel
+from . import defects, kernel, refine
 from .beam import MovingElementRail
 from .contact import MAX_SWEEPS, hertz_constant, hertz_indentation, linear_constant
 from .foundation import profile_from_config
@@ -34,6 +34,9 @@ from .vehicle import build_vehicle
 #: What a time step of its own needs (:meth:`TrackVehicleModel._stepper`): the Newmark
 #: constants, the rail, the vehicle and its kernel view, the kernel parameters, the seats.
 _STEPPER = ('newmark', 'rail', 'vehicle', '_vehicle', '_par', 'seats')
+#: Most steps of solver.dt one call of the compiled refined stepping takes, and the records
+#: beyond one per step it has room for (it stops before a step of solver.dt that might not fit).
+CHUNK, WINDOW_RECORDS = 100_000, 4096
 
 
 @dataclass
@@ -134,8 +137,8 @@ class TrackVehicleModel:
             self._wheels[wheel, kernel.W_FLAT_LENGTH:kernel.W_FLAT_PERIOD + 1] = (length, depth, start,
                                                                                   period)
         self._defects = cfg if defects.refined(cfg) else None   # the fine step's defects
-        self._fine_after = defects.fine_after(cfg, self.wheel_count)
-        self._steppers, self._m, self._fine_end = {}, 1, -math.inf
+        self._timing = np.array([-math.inf, defects.fine_after(cfg, self.wheel_count)])
+        self._steppers, self._m = {}, 1
         self.stiffness_ratio = cfg['transition.stiffness_ratio']
         self._par = self._parameters()
         self._state = np.zeros(kernel.N_STATE)
@@ -156,7 +159,7 @@ class TrackVehicleModel:
                   kernel.P_LENGTH: rail.element_length,
                   kernel.P_MAX_ACCEL: cfg['vehicle.max_acceleration'],
                   kernel.P_DISTANCE: cfg['solver.distance'] or math.inf,   # 0: endless
-                  kernel.P_LAW: law}
+                  kernel.P_LAW: law, kernel.P_BAND_SPEED: math.nan, kernel.P_BAND_ACCEL: math.nan}
         par = np.zeros(kernel.N_PAR)
         par[list(values)] = list(values.values())
         return par
@@ -164,6 +167,7 @@ class TrackVehicleModel:
     def _configure(self) -> None:
         """(Re)build all matrices for the current speed, acceleration and foundation."""
         self.profile = profile_from_config(self.config, self.stiffness_ratio)
+        self._par[[kernel.P_BAND_SPEED, kernel.P_BAND_ACCEL]] = self.speed, self.acceleration
         if self.sleepers is None:
             self.rail.configure(self.profile, self.position, self.speed, self.acceleration)
             return
@@ -371,62 +375,68 @@ class TrackVehicleModel:
     def advance(self, n_steps: int) -> StepBatch:
         """Advance up to ``n_steps`` time steps of ``solver.dt`` (fewer if ``solver.distance``
         is reached). While a flat or a vee dip passes a wheel, steps of ``solver.dt`` are taken
-        as ``m`` fine steps each (:mod:`.defects`), one record each: the batch is then longer."""
+        as medium and fine steps (:mod:`.refine`), one record each: the batch is then longer."""
         if self._defects is None:
             return self._advance(n_steps)
         batches, left = [], n_steps
         while left > 0 and not self.finished:
-            m, intervals = self._fine_window(left)
-            self._use(m)
-            if m > 1:
-                intervals = min(intervals, left)
-                batch = self._advance(intervals * m)
-                left -= intervals
-                lost = np.flatnonzero(~batch.wheel_in_contact.all(axis=1))
-                if lost.size:           # fine until _fine_after past the last loss of contact
-                    self._fine_end = max(self._fine_end, batch.position[lost[-1]]
-                                         + self.speed * self._fine_after)
+            m1, m2 = defects.levels(self._defects, max(self.speed, self.target_speed))
+            if m1 * m2 == 1:                # solver.dt is fine enough for the defects here
+                self._use(1)
+                batch, covered = self._advance(left), None
             else:
-                par = self._par
-                distance, par[kernel.P_DISTANCE] = par[kernel.P_DISTANCE], min(par[kernel.P_DISTANCE],
-                                                                                self.position + intervals)
-                steps = left if math.isinf(intervals) else min(left, math.ceil(
-                    intervals / (self.speed * self.config['solver.dt'])) + 1)
-                try:
-                    batch = self._advance(steps)
-                finally:
-                    par[kernel.P_DISTANCE] = distance
-                left -= len(batch)
-                if not len(batch) and not self.finished:     # each chunk takes a step at least
+                batch, covered = self._advance_refined(m1, m2, min(left, CHUNK))
+                if not covered and not self.finished:
                     raise RuntimeError(f'no step taken at s = {self.position:.9g} m (fine window)')
+            left -= len(batch) if covered is None else covered
             batches.append(batch)
         return StepBatch.joined(batches) if batches else self._advance(0)
 
-    def _fine_window(self, left: int) -> tuple[int, float]:
-        """What to step next: ``(m, steps of solver.dt)`` in a defect's fine window, else
-        ``(1, metres)`` to go at solver.dt before the next one (the last coarse step then ends
-        short of it)."""
-        s, dt = self.position, self.config['solver.dt']
-        reach = max(self.speed, self.target_speed) * dt * (1.0 + 1e-9) + 1e-9   # one step's travel, at most
-        if s >= self._fine_end:
-            ahead = defects.next_passage(self._defects, self.wheel_offsets, s, reach * (left + 2))
-            if ahead is None:
-                return 1, math.inf
-            if ahead.start - s > reach + 2e-9:       # the kernel stops within 1e-9 m
-                return 1, ahead.start - reach - s
-            self._fine_end = ahead.end + self.speed * self._fine_after
-        m = defects.divisions(self._defects, max(self.speed, self.target_speed))
-        if m == 1:                  # solver.dt is fine enough here: at least a step of it
-            return 1, max(self._fine_end - s, reach)
-        return m, max(1, math.ceil((self._fine_end - s) / (self.speed * dt)))
+    def _advance_refined(self, m1: int, m2: int, intervals: int) -> tuple[StepBatch, int]:
+        """Up to ``intervals`` steps of ``solver.dt``, the windows at the medium step
+        ``solver.dt/m1`` and the fine step ``solver.dt/(m1 m2)`` (:func:`.refine.advance_refined`):
+        the records and the steps of solver.dt done."""
+        divisions = (1, m1, m1 * m2)
+        if self._m not in divisions:        # the steps changed with the speed: go on at solver.dt
+            self._use(1)
+        steppers = []
+        for m in divisions:             # m1 may be 1: the medium step is solver.dt
+            if m != self._m and m not in self._steppers:
+                self._steppers[m] = self._build_stepper(m)
+            steppers.append(self._stepper() if m == self._m else self._steppers[m])
+        s = self.position
+        reach = max(self.speed, self.target_speed) * self.config['solver.dt'] * (1.0 + 1e-9) + 1e-9
+        ahead = defects.passages(self._defects, self.wheel_offsets, s, s + reach * (intervals + 2))
+        passages = np.array([(p.start, p.end) for p in ahead], dtype=float).reshape(-1, refine.PASS_COLUMNS)
+        capacity = intervals + max(WINDOW_RECORDS, 2 * m1 * m2)
+        out = np.empty((kernel.OUT_ROWS, capacity))
+        wheel_out = np.empty((kernel.WHEEL_ROWS, capacity, self.wheel_count))
+        levels = [dict(zip(_STEPPER, stepper)) for stepper in steppers]
+        args = [value for level in levels for value in (level['rail'].state, level['_vehicle'], level['_par'])]
+        args += [self._state, self._wheels, self._spec, self._terms, self._forces, out, wheel_out,
+                 intervals, m1, m2, passages, self._timing, divisions.index(self._m)]
+        if self.seats is not None:
+            args += [level['seats'] for level in levels]
+        done, covered, bad, level = refine.advance_refined(*args)
+        self._hold(divisions[level])
+        return self._records(out[:, :done], wheel_out[:, :done], bad), covered
 
     def _stepper(self) -> tuple:
         return tuple(getattr(self, name) for name in _STEPPER)
 
+    def _hold(self, m: int) -> None:
+        """The step ``solver.dt / m`` holds the state now (the compiled stepping changed to it):
+        make it the model's."""
+        if m != self._m:
+            self._steppers[self._m] = self._stepper()
+            for name, value in zip(_STEPPER, self._steppers.pop(m)):
+                setattr(self, name, value)
+            self._m = m
+
     def _use(self, m: int) -> None:
-        """Step at ``solver.dt / m`` from now on: the other step's matrices (built once, kept),
-        the rail's, the seats' and the vehicle's Newmark history carried over as displacement,
-        velocity and acceleration (docs/THEORY.md §16), the effective matrix re-factored."""
+        """Step at ``solver.dt / m`` from now on: that step's matrices (built once, kept), the
+        rail's, the seats' and the vehicle's Newmark history carried over as displacement,
+        velocity and acceleration (:func:`.refine.switch`, docs/THEORY.md §16)."""
         if m == self._m:
             return
         old = dict(zip(_STEPPER, self._stepper()))
@@ -435,24 +445,13 @@ class TrackVehicleModel:
         for name, value in zip(_STEPPER, new):
             setattr(self, name, value)
         self._m = m
-        rail, nm, n = self.rail.state, self.newmark, self.rail.n_dof
-        rail.u[:], rail.pq[:] = old['rail'].state.u, old['rail'].state.pq
-        defects.rescale_history(old['newmark'], nm, rail.u, rail.pq[:n], rail.pq[n:])
-        self._vehicle.history[:], self._vehicle.previous[:] = old['_vehicle'].history, old['_vehicle'].previous
-        defects.rescale_vehicle(old['newmark'], nm, self._vehicle.history, self._vehicle.previous)
-        if self.seats is not None:          # the seats as they are, then at the new step
-            for new_part, kept in zip(self.seats[4:-1], old['seats'][4:-1]):
-                new_part[:] = kept
-            sl.retime_seats(self.seats, old['newmark'], nm)
-        kernel.combine(rail.bands, self.speed, self.acceleration, 0, n - 1)
-        if self.seats is None:          # on sleepers every step factors with its seats
-            bad = banded.factor_from(rail.bands[kernel.EFF], rail.lu, rail.inv, 0)
-            if bad >= 0:
-                raise np.linalg.LinAlgError(f'zero pivot in column {bad} of the effective matrix '
-                                            f'at t = {self.time:.6g} s')
-            banded.set_unit_loads(rail.contact_dofs, rail.responses)
-            banded.solve_many(rail.lu, rail.inv, rail.responses)
-            banded.compliance_of(rail.contact_dofs, rail.responses, rail.compliance)
+        args = (old['rail'].state, old['_vehicle'], old['_par'], self.rail.state, self._vehicle,
+                self._par, self._state)
+        bad = (refine.switch(*args) if self.seats is None
+               else refine.switch(*args, old['seats'], self.seats))
+        if bad >= 0:
+            raise np.linalg.LinAlgError(f'zero pivot in column {bad} of the effective matrix '
+                                        f'at t = {self.time:.6g} s')
 
     def _build_stepper(self, m: int) -> tuple:
         """The matrices and histories of a time step ``solver.dt / m``, at the current state."""
@@ -475,8 +474,12 @@ class TrackVehicleModel:
                 self._terms, self._forces, out, wheel_out, n_steps)
         # without seats numba compiles the continuous track's step alone
         done, bad = kernel.advance(*args) if self.seats is None else kernel.advance(*args, self.seats)
-        self.steps += done
-        batch = StepBatch.from_records(out[:, :done], wheel_out[:, :done])
+        return self._records(out[:, :done], wheel_out[:, :done], bad)
+
+    def _records(self, out: np.ndarray, wheel_out: np.ndarray, bad: int) -> StepBatch:
+        """The batch of the kernel's records, counted and tracked; a kernel's failure raised."""
+        self.steps += out.shape[1]
+        batch = StepBatch.from_records(out, wheel_out)
         self.wheel_episodes.update(batch.position, batch.wheel_in_contact, batch.time)
         if bad == kernel.NOT_CONVERGED:
             raise RuntimeError(f'the coupled contact solve of {self.wheel_count} wheels did not '
