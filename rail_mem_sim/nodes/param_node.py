@@ -6,9 +6,15 @@ A schedule (YAML, see config/schedules/) is either
   followed to its end (``grid: NAME`` expands a study grid from config/NAME.yaml into cases,
   exactly as ``rail-mem-study`` runs it), or
 * ``steps``: timed changes within one run, each ``at_time`` (s of simulation time in the run)
-  or ``at_distance`` (m of travel), with the parameters to ``set``.
+  or ``at_distance`` (m of travel), with the parameters to ``set``. They are handed to sim_node
+  before the run starts (its timed-change service, see :mod:`.sim_parameters`), which applies
+  each at the first solver step at or after its time or distance: where a step lands does not
+  depend on how fast this node answers, nor on the machine's load. (With ``reset_first:
+  false`` they are handed over to the run under way: one whose time it has passed applies at
+  once.) Stopping param_node stops the schedule: sim_node drops the steps it still holds.
 
-Changes go through sim_node's standard parameter services, so sim_node validates them; a
+Changes go through sim_node's parameter callbacks (cases and ``initial`` through its standard
+parameter services, steps through its timed-change service), so sim_node validates them; a
 value is sent with the type of its schema parameter (``vehicle.speed: 70`` as 70.0). A refused
 value (or a bad option or schedule) ends param_node with exit code 2 and the reason. sim_node never appearing ends it
 with exit code 3, a run that does not end in time with 4, and a run that ends before a step's
@@ -24,6 +30,7 @@ from typing import Any, Callable
 
 import rclpy
 from rclpy.node import Node
+from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -33,6 +40,7 @@ from std_srvs.srv import SetBool, Trigger
 from rail_mem_sim.model.params import ConfigError
 from rail_mem_sim.cases.schedules import Schedule, Step, load_schedule, mixed_order_problem, reset_only
 from rail_mem_sim.nodes.ros_params import schema_value
+from rail_mem_sim.nodes.sim_parameters import AT_DISTANCE, AT_TIME, DROPPED, NOT_REACHED, TIMED_CHANGE_SERVICE
 from rail_mem_sim.nodes.spinning import run_node
 from rail_mem_sim_msgs.msg import SimStatus
 
@@ -59,6 +67,7 @@ class ParamNode(Node):
         self.params = AsyncParameterClient(self, target)
         self.reset_client = self.create_client(Trigger, 'sim/reset')
         self.pause_client = self.create_client(SetBool, 'sim/pause')
+        self.timed_client = self.create_client(SetParametersAtomically, TIMED_CHANGE_SERVICE)
         self.status: SimStatus | None = None
         self.create_subscription(SimStatus, 'sim/status', self._on_status,
                                  QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
@@ -83,7 +92,8 @@ class ParamNode(Node):
         self.get_logger().info(f'waiting up to {self.wait_s:g} s for {self.target}')
         def ready() -> bool:
             return (self.params.services_are_ready() and self.reset_client.service_is_ready()
-                    and self.pause_client.service_is_ready() and self.status is not None)
+                    and self.pause_client.service_is_ready() and self.timed_client.service_is_ready()
+                    and self.status is not None)
         try:
             self._spin_until(ready, self.wait_s, f'{self.target} (is it running, same ROS_DOMAIN_ID?)',
                              EXIT_NO_SIM)
@@ -101,12 +111,14 @@ class ParamNode(Node):
         if not quiet:
             self.get_logger().info('set ' + ', '.join(f'{k}={v}' for k, v in values.items()))
 
-    def reset_and_run(self) -> int:
-        """Reset sim_node, make sure it runs, and return the new run id."""
+    def reset_and_run(self, before_running: Callable[[], None] = lambda: None) -> int:
+        """Reset sim_node, make sure it runs, and return the new run id; ``before_running`` is
+        called between the reset and the resume."""
         before = self.status.run_id
         response = self._call(self.reset_client.call_async(Trigger.Request()), 'sim/reset')
         if not response.success:
             raise ScheduleError(f'sim/reset failed: {response.message}', EXIT_REFUSED)
+        before_running()
         self._call(self.pause_client.call_async(SetBool.Request(data=False)), 'sim/pause')
         self._spin_until(lambda: self.status.run_id > before, self.wait_s,
                          'the new run to start', EXIT_TIMEOUT)
@@ -167,20 +179,33 @@ class ParamNode(Node):
 
     def run_steps(self) -> None:
         self.check_order()
+        steps, replies = self.schedule.steps, []
+        def hand_over() -> None:
+            replies.extend(self._hand_over(step) for step in steps)
+            # answered at once, after the steps before it on the same service: they are held now
+            self._call(self.timed_client.call_async(SetParametersAtomically.Request()), TIMED_CHANGE_SERVICE)
+            if self._refusal(replies) is not None:
+                self._raise_refusal(steps, replies)     # before the run goes on
         if self.schedule.reset_first:
-            run_id = self.reset_and_run()
+            # paused while the steps are handed over, so that none can come too late for its trigger
+            self._call(self.pause_client.call_async(SetBool.Request(data=True)), 'sim/pause')
+            run_id = self.reset_and_run(hand_over)
         else:
             run_id = self.status.run_id
-        total, missed = len(self.schedule.steps), []
-        for index, step in enumerate(self.schedule.steps, start=1):
-            self._spin_until(lambda: self._run_over(run_id) or _reached(step, self.status),
+            hand_over()
+        total, missed = len(steps), []
+        for index, (step, reply) in enumerate(zip(steps, replies), start=1):
+            self._spin_until(lambda: reply.done() or self._refusal(replies) is not None,
                              self.run_timeout_s, f'step {index} ({step.when()})', EXIT_TIMEOUT)
-            if self._run_over(run_id):
+            outcome = reply.result().result if reply.done() else None
+            if outcome is None or not (outcome.successful or outcome.reason.startswith(NOT_REACHED)):
+                self._raise_refusal(steps, replies)
+            if not outcome.successful:
                 missed.append(index)
                 self.get_logger().warning(f'step {index}/{total} at {step.when()} not applied: '
-                                          f'{self._where_it_ended(run_id)}')
+                                          f'{outcome.reason.removeprefix(NOT_REACHED + ": ")}')
                 continue
-            self.set_parameters(step.values)
+            self.get_logger().info('set ' + ', '.join(f'{k}={v}' for k, v in step.values.items()))
             later = reset_only(step.values)
             print(f'[param_node] step {index}/{total} at {step.when()} applied' + (
                 f'; {", ".join(later)} take(s) effect only at the next reset, not in this run'
@@ -191,16 +216,32 @@ class ParamNode(Node):
         if self.schedule.until_finished:
             self.wait_finished(run_id)
 
-    def _run_over(self, run_id: int) -> bool:
-        """True once run ``run_id`` has finished or another run has replaced it."""
-        return self.status.run_id != run_id or self.status.finished
+    def _hand_over(self, step: Step):
+        """Send ``step`` to sim_node, which applies it at its trigger; the future of the reply."""
+        trigger = (Parameter(AT_TIME, value=float(step.at_time)) if step.at_time is not None
+                   else Parameter(AT_DISTANCE, value=float(step.at_distance)))
+        params = [Parameter(name, value=schema_value(name, value)) for name, value in step.values.items()]
+        return self.timed_client.call_async(SetParametersAtomically.Request(
+            parameters=[p.to_parameter_msg() for p in (trigger, *params)]))
 
-    def _where_it_ended(self, run_id: int) -> str:
-        status = self.status
-        if status.run_id != run_id:
-            return f'run {run_id} was replaced by run {status.run_id} (a reset) before it'
-        return (f'run {run_id} finished at s={status.distance:.1f} m, t={status.sim_time:.3f} s '
-                f'(solver.distance {status.target_distance:g} m)')
+    def _raise_refusal(self, steps: list[Step], replies: list) -> None:
+        """End the schedule with the refusal of a step; when a step was only dropped for it,
+        the refused one's reply may still be on its way."""
+        self._spin_until(lambda: self._refusal(replies) is not None, self.wait_s,
+                         'the reason of a refusal', EXIT_NO_SIM)
+        refused = self._refusal(replies)
+        raise ScheduleError(f'{self.target} refused {steps[refused].values}: '
+                            f'{replies[refused].result().result.reason}', EXIT_REFUSED)
+
+    @staticmethod
+    def _refusal(replies) -> int | None:
+        """Index of the step sim_node refused (not dropped for another's refusal), if any."""
+        for index, reply in enumerate(replies):
+            if reply.done():
+                outcome = reply.result().result
+                if not (outcome.successful or outcome.reason.startswith((NOT_REACHED, DROPPED))):
+                    return index
+        return None
 
     def run(self) -> None:
         self.wait_for_sim()
@@ -211,13 +252,6 @@ class ParamNode(Node):
         else:
             self.run_steps()
         print(f'[param_node] schedule {self.schedule.name} done', file=sys.stderr)
-
-
-def _reached(step: Step, status: SimStatus) -> bool:
-    """True once the run is at or beyond the step's time or distance."""
-    if step.at_time is not None:
-        return status.sim_time >= step.at_time
-    return status.distance >= step.at_distance
 
 
 def _parse(argv: list[str]) -> argparse.Namespace:

@@ -1,13 +1,28 @@
-"""sim_node's own ROS parameters (rate, pacing, clock, config file) and its check of a whole run.
+"""sim_node's own ROS parameters (rate, pacing, clock, config file), its check of a whole run,
+and the request of a timed change.
 
 The model's parameters are declared from the schema (:mod:`.ros_params`); these are the node's.
+
+A timed change (:data:`TIMED_CHANGE_SERVICE`, rcl_interfaces/srv/SetParametersAtomically) is a
+set of parameters that sim_node holds and applies itself at the first solver step at or after a
+time or a distance of the run, so that where it lands does not depend on when a client's
+request gets through: the request's parameters are the values plus one trigger,
+:data:`AT_TIME` (s of simulation time in the run) or :data:`AT_DISTANCE` (m of travel). The
+reply comes once the change is applied or refused; one whose run ended (or was reset, or whose
+client went away) before it answers unsuccessful with a reason that starts with
+:data:`NOT_REACHED`; one dropped because another was refused (a sequence of changes stops at
+its first refusal), with :data:`DROPPED`. A request without parameters is answered at once:
+the requests sent before it have been taken.
 """
 from __future__ import annotations
 
+import math
 import warnings
-from typing import Any, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.task import Future
 
 from rail_mem_sim.model.params import MAX_STEPS, ConfigError, ConfigWarning, check_run, run_steps
 
@@ -65,3 +80,59 @@ def check_finite_run(config: Mapping[str, Any]) -> None:
             raise
         warnings.warn(f'{err}; the run goes ahead, but a recording of it cannot be analysed as a case',
                       ConfigWarning, stacklevel=2)
+
+
+#: sim_node's service of timed changes (relative to its namespace, like sim/reset).
+TIMED_CHANGE_SERVICE = 'sim/set_parameters_at'
+#: The trigger parameters of a timed change.
+AT_TIME, AT_DISTANCE = 'at_time', 'at_distance'
+#: The start of the reason of a timed change that was not applied because its run ended first.
+NOT_REACHED = 'not reached'
+#: The start of the reason of a timed change dropped because another one was refused: a
+#: sequence of changes stops at its first refusal.
+DROPPED = 'dropped'
+
+
+def timed_trigger(params: Sequence[Any]) -> tuple[str, float, list[Any]]:
+    """A timed change's trigger name and value, and the parameters to set (objects with a
+    ``name`` and a ``value``); ValueError naming what is wrong."""
+    triggers = [p for p in params if p.name in (AT_TIME, AT_DISTANCE)]
+    values = [p for p in params if p.name not in (AT_TIME, AT_DISTANCE)]
+    allowed = f'exactly one of {AT_TIME} (s) or {AT_DISTANCE} (m), a finite number >= 0'
+    if len(triggers) != 1:
+        raise ValueError(f'a timed change has {len(triggers)} triggers: give {allowed}')
+    trigger = triggers[0]
+    value = trigger.value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise ValueError(f'{trigger.name}={value!r}: give {allowed}')
+    if not values:
+        raise ValueError(f'a timed change at {trigger.name}={value:g} sets no parameter')
+    return trigger.name, float(value), values
+
+
+@dataclass
+class TimedChange:
+    """A change sim_node holds until its trigger: the parameters to set and the future of the
+    reply (a SetParametersResult)."""
+    trigger: str
+    at: float
+    values: list[Any]
+    done: Future = field(default_factory=Future)
+
+    def when(self) -> str:
+        return f't={self.at:g} s' if self.trigger == AT_TIME else f's={self.at:g} m'
+
+    def reached(self, model) -> bool:
+        """True once the run is at or beyond the trigger (within rounding of the sums)."""
+        now = model.time if self.trigger == AT_TIME else model.position
+        return now >= self.at - 1e-9 * max(1.0, self.at)
+
+    def steps_before(self, model, dt: float) -> int:
+        """Solver steps (at least one) that take the run towards the trigger and never past the
+        first step at or after it: for a distance, counted at the highest speed the ramp can
+        reach, so that it may take a few calls to get there but never passes it."""
+        if self.trigger == AT_TIME:
+            gap, per_step = self.at - model.time, dt
+        else:
+            gap, per_step = self.at - model.position, max(model.speed, model.target_speed) * dt
+        return max(1, math.ceil(gap / per_step - 1e-9)) if per_step > 0.0 else 1
