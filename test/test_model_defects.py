@@ -189,6 +189,19 @@ def test_the_refined_run_equals_the_run_at_the_fine_step_throughout(speed):
     assert worst['auto'] < 0.01 < worst['clamped']
 
 
+def test_on_sleepers_every_impact_of_the_refined_run_equals_the_fine_run():
+    # 90 m/s over the default sleepers: solver.dt (0.5 ms) takes 13 steps a bay, and the strike
+    # rings on in the pads and sleepers, so the fine step holds on 1 ms there (defects.py)
+    flat = {'vehicle.speed': 90.0, 'wheel.flat_length': 0.05, 'wheel.flat_position': 1.0,
+            'solver.distance': 1.0 + 10.2 * 2.89, 'track.support': 'sleepers'}
+    cfg, _, refined = _run(**flat)
+    fine = _run(**flat, **{'solver.dt': 2e-5})[2]
+    assert defects.fine_after(cfg, 1) == defects.FINE_AFTER_SLEEPERS
+    p_refined, p_fine = _peaks(cfg, refined), _peaks(cfg, fine)
+    assert len(p_refined) == len(p_fine) == 10
+    assert np.abs(p_refined[:, 0] / p_fine[:, 0] - 1.0).max() < 0.01
+
+
 def test_a_wheel_in_the_air_goes_at_the_medium_step_and_lands_at_the_fine_step():
     # 30 m/s, a 50 mm flat: the wheel flies about 3 ms (two flights). Fine steps of 20 us where
     # it touches, medium ones of 100 us in the air and before the flat within its first step of

@@ -30,7 +30,11 @@ MIN_DEFECT_STEPS = 10
 #: strike after a flight and its peak (a quarter of the contact's period of about 1 ms) come;
 #: with several wheels 10 ms, over which the impact's rail waves reach the other wheels and
 #: ring there (a half car at 40 m/s: their peaks 10 % low with 0.5 ms, within 0.1 % with 10 ms).
-FINE_AFTER, FINE_AFTER_WHEELS = 0.5e-3, 10.0e-3
+#: One wheel on sleepers: 1 ms, the strike rings on in the pads and sleepers, and the step of
+#: solver.dt carries what is left into the next impact (a 90 m run with a 50 mm flat, every
+#: impact against the fine run at 90 m/s: 2.1 % off with 0.5 ms, 0.8 % with 1 ms; at 20-100 m/s
+#: within 0.8 % with 1 ms).
+FINE_AFTER, FINE_AFTER_SLEEPERS, FINE_AFTER_WHEELS = 0.5e-3, 1.0e-3, 10.0e-3
 
 
 class Passage(NamedTuple):
@@ -121,9 +125,13 @@ def divisions(cfg: Mapping[str, Any], speed: float) -> int:
 
 def fine_after(cfg: Mapping[str, Any], wheels: int) -> float:
     """How long (s) the fine step holds on after a passage and after the last step without
-    contact: ``solver.defect_window``, or 0 for :data:`FINE_AFTER` (one wheel) and
-    :data:`FINE_AFTER_WHEELS` (several)."""
-    return cfg['solver.defect_window'] or (FINE_AFTER if wheels == 1 else FINE_AFTER_WHEELS)
+    contact: ``solver.defect_window``, or 0 for :data:`FINE_AFTER` (one wheel;
+    :data:`FINE_AFTER_SLEEPERS` on sleepers) and :data:`FINE_AFTER_WHEELS` (several)."""
+    if cfg['solver.defect_window']:
+        return cfg['solver.defect_window']
+    if wheels > 1:
+        return FINE_AFTER_WHEELS
+    return FINE_AFTER_SLEEPERS if _get(cfg, 'track.support') == 'sleepers' else FINE_AFTER
 
 
 def passages(cfg: Mapping[str, Any], offsets, s_from: float, s_to: float,
