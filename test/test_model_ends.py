@@ -79,3 +79,21 @@ def test_an_unknown_kind_of_end_is_refused_in_one_line():
     with pytest.raises(ConfigError, match=r"mesh.ends='open' is not allowed: expected one of 'auto', "
                                           r"'clamped', 'absorbing'"):
         validate({'mesh.ends': 'open'})
+
+
+@pytest.mark.parametrize('overrides', [FLAT, {**FLAT, 'rail.beam': 'timoshenko'},
+                                       {**FLAT, 'transition.stiffness_ratio': 3.0, 'transition.position': 2.0}])
+def test_a_rail_taken_to_another_step_equals_one_built_at_it(overrides):
+    # the fine and medium steps' rails share the coarse rail's step-free parts
+    # (MovingElementRail.at_step): every band, factor and unit response as a rail built anew
+    from rail_mem_sim.model.beam import MovingElementRail
+    from rail_mem_sim.model.foundation import profile_from_config
+    from rail_mem_sim.model.newmark import NewmarkConstants
+    cfg = validate({**overrides, 'solver.distance': 2.0})
+    coarse, fine = NewmarkConstants(cfg['solver.dt']), NewmarkConstants(cfg['solver.dt'] / 25)
+    profile = profile_from_config(cfg)
+    taken, built = MovingElementRail(cfg, coarse).at_step(fine), MovingElementRail(cfg, fine)
+    for rail in (taken, built):
+        rail.configure(profile, 1.5, 60.0, 0.0)
+    for name in ('bands', 'parts', 'found', 'beam', 'lu', 'inv', 'solutions', 'compliance', 'layer'):
+        assert np.array_equal(getattr(taken.state, name), getattr(built.state, name)), name

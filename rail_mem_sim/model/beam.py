@@ -20,6 +20,8 @@ before them where :mod:`.ends` puts them.
 """
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from scipy.linalg import solve_banded
 
@@ -101,9 +103,7 @@ class MovingElementRail:
         nn_poly, ndn_poly = partial_integral_polynomials(self.element_length, el.deflection)
         y = element_integrals(self.element_length, el.deflection)  # the foundation acts on y
         whole = np.stack([y['NN'], y['NdN']])[:, None]
-        c_a, c_v = newmark.c_a, newmark.c_v
-        beam = np.stack([el.stiffness + el.inertial('NN', lambda rho: c_a * rho),
-                         el.inertial('NdN', lambda rho: -2.0 * rho * c_v)])
+        beam = self._beam_blocks(newmark)
         e, w = self.elements, len(dofs)
         self.state = kernel.RailState(
             bands=np.zeros((9, banded.WIDTH, n)), parts=np.zeros((3, e, 4, 4)),
@@ -118,6 +118,25 @@ class MovingElementRail:
                             (kernel.D1, el.inertial('NdN', lambda rho: -2.0 * rho)),
                             (kernel.MASS, el.inertial('NN'))):
             self._assemble(self.state.bands[part], block)
+
+    def _beam_blocks(self, newmark: NewmarkConstants) -> np.ndarray:
+        """The foundation-free element blocks of S0 and S1 (:mod:`.kernel`) at ``newmark``'s step."""
+        el, c_a, c_v = self.element, newmark.c_a, newmark.c_v
+        return np.stack([el.stiffness + el.inertial('NN', lambda rho: c_a * rho),
+                         el.inertial('NdN', lambda rho: -2.0 * rho * c_v)])
+
+    def at_step(self, newmark: NewmarkConstants) -> 'MovingElementRail':
+        """This rail at another time step, unconfigured (:meth:`configure` next): what does not
+        depend on the step (the mesh, the integrals, the mass and the speed's band parts, the
+        absorbing layers) shared, the rest new."""
+        new = copy.copy(self)
+        new.newmark, st = newmark, self.state
+        new.state = st._replace(
+            bands=st.bands.copy(), parts=np.zeros_like(st.parts), found=np.zeros_like(st.found),
+            beam=self._beam_blocks(newmark), rel=st.rel.copy(), lu=np.zeros_like(st.lu),
+            inv=np.zeros_like(st.inv), solutions=np.zeros_like(st.solutions),
+            compliance=np.zeros_like(st.compliance), pq=np.zeros_like(st.pq))
+        return new
 
     def _assemble(self, band: np.ndarray, block: np.ndarray) -> None:
         blocks = np.ascontiguousarray(np.broadcast_to(block, (self.elements, 4, 4)))

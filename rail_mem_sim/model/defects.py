@@ -26,15 +26,17 @@ from .schema import SCHEMA
 #: Fewest steps over a defect's passage L/v (the least ``solver.defect_steps``).
 MIN_DEFECT_STEPS = 10
 #: The fine step holds on this long (s) after a defect has passed a wheel and after the last
-#: step without contact (``solver.defect_window = 0``): for one wheel 0.5 ms, within which the
-#: strike after a flight and its peak (a quarter of the contact's period of about 1 ms) come;
-#: with several wheels 10 ms, over which the impact's rail waves reach the other wheels and
-#: ring there (a half car at 40 m/s: their peaks 10 % low with 0.5 ms, within 0.1 % with 10 ms).
-#: One wheel on sleepers: 1 ms, the strike rings on in the pads and sleepers, and the step of
-#: solver.dt carries what is left into the next impact (a 90 m run with a 50 mm flat, every
-#: impact against the fine run at 90 m/s: 2.1 % off with 0.5 ms, 0.8 % with 1 ms; at 20-100 m/s
-#: within 0.8 % with 1 ms).
-FINE_AFTER, FINE_AFTER_SLEEPERS, FINE_AFTER_WHEELS = 0.5e-3, 1.0e-3, 10.0e-3
+#: step without contact (``solver.defect_window = 0``), the rest of that step of solver.dt at
+#: the medium step (:mod:`.refine`). One wheel: 0.25 ms, by which the strike after a flight
+#: has peaked (a quarter of the contact's period of about 1 ms); every impact of a 90 m run of
+#: a 30, 50 or 80 mm flat at 10-100 m/s within 0.2 % of the run at the fine step throughout
+#: (0.5 ms: within 0.1 %, at up to 15 % more cost). One wheel on sleepers: 1 ms, the strike
+#: rings on in the pads and sleepers, and solver.dt carries what is left into the next
+#: impact (50 mm flat at 90 m/s: 2.1 % off with 0.5 ms, 0.8 % with 1 ms; at 20-100 m/s within
+#: 0.8 % with 1 ms). Several wheels: 10 ms, over which the impact's rail waves reach the other
+#: wheels and ring there (a half car at 40 m/s: their peaks 10 % low with 0.5 ms, within
+#: 0.1 % with 10 ms).
+FINE_AFTER, FINE_AFTER_SLEEPERS, FINE_AFTER_WHEELS = 0.25e-3, 1.0e-3, 10.0e-3
 
 
 class Passage(NamedTuple):

@@ -305,7 +305,7 @@ SCHEMA: dict[str, Parameter] = {p.name: p for p in [
        why='as solver.dt; 20 us gives the impact peak to about 0.2 %'),
     _p('solver.defect_window', 'float', 0.0, 's',
        'How long the fine step holds on after a defect has passed a wheel and after the last '
-       "step without contact; 0: 0.5 ms for one wheel (1 ms on sleepers), 10 ms for several "
+       "step without contact; 0: 0.25 ms for one wheel (1 ms on sleepers), 10 ms for several "
        "(the impact's rail waves reach the other wheels)", maximum=1.0,
        why='1 s is a run at the fine step', **_NONNEG),
     _p('solver.distance', 'float', 90.0, 'm',

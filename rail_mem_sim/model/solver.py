@@ -457,7 +457,7 @@ class TrackVehicleModel:
         """The matrices and histories of a time step ``solver.dt / m``, at the current state."""
         kept = self._stepper()
         self.newmark = NewmarkConstants(self.config['solver.dt'] / m)
-        self.rail = MovingElementRail(self.config, self.newmark)
+        self.rail = kept[_STEPPER.index('rail')].at_step(self.newmark)
         self.vehicle = build_vehicle(self.config, self.newmark)
         self._vehicle, self._par, self.seats = self.vehicle.kernel_state(), self._parameters(), None
         self._configure()
