@@ -8,6 +8,11 @@ the peak force of the run and of each impact, and their differences.
 
 Goal (issue 20): the refined run costs at most 2x the run without a flat and gives the peak
 force of the uniformly fine run within 1 %. Exits 1 if a speed misses either.
+
+Last, the proof on the track structure (``--ground``, on by default): a 50 mm flat at 60 m/s
+over 4 m of the Zhai ballasted track, the moving mesh with its refined step against the
+ground-frame fixed-mesh model of the same track and wheel (test/ground_frame.py) at the fine
+step throughout: both timed, the impact's peak and losses of contact compared.
 """
 from __future__ import annotations
 
@@ -16,11 +21,17 @@ import math
 import sys
 import time
 
+from pathlib import Path
+
 import numpy as np
 
-from rail_mem_sim.model import defects
-from rail_mem_sim.model.params import validate
-from rail_mem_sim.model.solver import TrackVehicleModel
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
+from ground_frame import GroundFrameTrack, Wheel  # noqa: E402
+from rail_mem_sim.model import defects  # noqa: E402
+from rail_mem_sim.model.irregularity import flat_drop  # noqa: E402
+from rail_mem_sim.model.params import validate  # noqa: E402
+from rail_mem_sim.model.seats import SleeperTrack  # noqa: E402
+from rail_mem_sim.model.solver import TrackVehicleModel  # noqa: E402
 
 
 def run(cfg, repeats: int):
@@ -48,6 +59,48 @@ def step_counts(cfg, batch, m1: int, m: int) -> str:
     return f'{counts[0]} + {counts[1]} medium + {counts[2]} fine'
 
 
+def episodes(force: np.ndarray) -> int:
+    """Losses of contact in a record of forces."""
+    lost = np.r_[False, force <= 0.0]
+    return int(np.count_nonzero(lost[1:] & ~lost[:-1]))
+
+
+def against_ground_frame() -> bool:
+    """The moving mesh (refined) against the ground frame (fine throughout) on sleepers."""
+    track = SleeperTrack(first_position=0.3)
+    cfg = validate({'irregularity.amplitude': 0.0, 'vehicle.speed': 60.0, 'wheel.flat_length': 0.05,
+                    'wheel.flat_position': 1.0, 'solver.distance': 4.0, 'track.support': 'sleepers'})
+    fine_dt = cfg['solver.dt'] / defects.divisions(cfg, 60.0)
+    TrackVehicleModel(cfg, sleepers=track).advance(10**6)         # its compiled step loaded
+    t0 = time.perf_counter()
+    model = TrackVehicleModel(cfg, sleepers=track)
+    moving = model.advance(10**6)
+    t_moving = time.perf_counter() - t0
+    length, depth, start, circumference, _ = defects.flat_of(cfg)
+    wheel = Wheel(True, car_body=cfg['vehicle.car_body_mass'], bogie=cfg['vehicle.bogie_mass'],
+                  wheelset=cfg['vehicle.wheelset_mass'],
+                  secondary=(cfg['vehicle.secondary_stiffness'], cfg['vehicle.secondary_damping']),
+                  primary=(cfg['vehicle.primary_stiffness'], cfg['vehicle.primary_damping']),
+                  hertz=model.hertz)
+    t0 = time.perf_counter()
+    ground = GroundFrameTrack(flexural_rigidity=cfg['rail.flexural_rigidity'],
+                              mass_per_length=cfg['rail.mass_per_length'], seats=track, wheel=wheel,
+                              speed=60.0, dt=fine_dt, x_start=-30.0, x_end=34.0, element_length=0.1,
+                              railhead=lambda x: -flat_drop(x, length, depth, start, circumference))
+    record = ground.run(math.ceil(4.0 / (60.0 * fine_dt) - 1e-9))
+    t_ground = time.perf_counter() - t0
+    peak_moving, peak_ground = moving.contact_force.max(), record['contact_force'].max()
+    same = episodes(moving.contact_force) == episodes(record['contact_force'])
+    ok = abs(peak_moving / peak_ground - 1.0) < 0.01 and same
+    print(f'ground frame, sleepers, 60 m/s, 50 mm flat, 4 m: moving mesh refined {t_moving * 1e3:.0f} ms '
+          f'({len(moving)} steps), ground frame at {fine_dt * 1e6:g} us throughout {t_ground * 1e3:.0f} ms '
+          f'({len(record["time"])} steps, {t_ground / t_moving:.0f}x); impact {peak_moving / 1e3:.2f} kN vs '
+          f'{peak_ground / 1e3:.2f} kN ({peak_moving / peak_ground - 1.0:+.2%}), losses of contact '
+          f'{episodes(moving.contact_force)} and {episodes(record["contact_force"])}'
+          + ('' if ok else '  MISSED'))
+    return ok
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--speeds', type=float, nargs='+', default=[30.0, 60.0, 90.0])
@@ -55,6 +108,8 @@ def main() -> int:
     ap.add_argument('--support', choices=('continuous', 'sleepers'), default='continuous')
     ap.add_argument('--mesh', type=float, default=0.0, help='mesh.length (m), 0 automatic')
     ap.add_argument('--repeats', type=int, default=5)
+    ap.add_argument('--no-ground', dest='ground', action='store_false',
+                    help='leave out the ground-frame comparison')
     args = ap.parse_args()
     common = {'irregularity.amplitude': 0.0, 'mesh.length': args.mesh, 'solver.distance': 90.0,
               'track.support': args.support}
@@ -83,6 +138,8 @@ def main() -> int:
               f'{p_flat.max() / 1e3:.2f} kN vs {p_fine.max() / 1e3:.2f} kN '
               f'({p_flat.max() / p_fine.max() - 1.0:+.2%}), first impact {p_flat[0] / p_fine[0] - 1.0:+.2%}, '
               f'worst of {len(p_flat)} impacts {worst:.2%}', flush=True)
+    if args.ground:
+        missed |= not against_ground_frame()
     return 1 if missed else 0
 
 
