@@ -12,7 +12,7 @@ from rail_mem_sim.model.newmark import NewmarkConstants
 from rail_mem_sim.model.irregularity import flat_drop, railhead, railhead_from_config, railhead_heights
 from rail_mem_sim.model.params import ConfigError, load_config, validate
 from rail_mem_sim.model.seats import SleeperTrack
-from rail_mem_sim.model.solver import TrackVehicleModel
+from rail_mem_sim.model.solver import StepBatch, TrackVehicleModel
 from rail_mem_sim.study.runner import simulate
 
 VEE = {'irregularity.kind': 'none', 'irregularity.dip_depth': 2e-3, 'irregularity.dip_length': 0.6,
@@ -397,3 +397,19 @@ def test_a_recorded_run_gives_the_same_impacts_as_the_study(tmp_path):
     assert run.complete and longer
     assert run.summary['wheels'][0]['impacts'] == study['wheels'][0]['impacts']
     assert len(study['wheels'][0]['impacts']) == 2 and study['wheels'][0]['impacts'][0]['contact_lost']
+
+
+def test_where_the_calls_end_changes_no_record():
+    # sim_node's ticks of 20 steps of solver.dt against one call: a window that a tick ends in
+    # goes on at its own step in the next (refine.advance_refined), so every record is the same
+    cfg = {'vehicle.speed': 30.0, 'wheel.flat_length': 0.05, 'wheel.flat_position': 1.0,
+           'solver.distance': 4.0}
+    whole = _run(**cfg)[2]
+    model = TrackVehicleModel(validate({'irregularity.amplitude': 0.0, **cfg}))
+    ticks = []
+    while not model.finished:
+        ticks.append(model.advance(20))
+    joined = StepBatch.joined(ticks)
+    assert any(len(t) > 20 for t in ticks)
+    for name in ('time', 'contact_force', 'wheel_rail_deflection', 'wheelset_displacement'):
+        assert np.array_equal(getattr(joined, name), getattr(whole, name)), name
