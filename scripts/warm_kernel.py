@@ -12,5 +12,9 @@ model = TrackVehicleModel(load_config(overrides=['transition.position=20', 'solv
 model.advance(20)
 model.set_target_speed(80.0)      # a ramp: the kinematics path of the step
 model.advance(5)
-print(f'[setup] step kernel compiled or loaded from the numba cache in {time.perf_counter() - start:.1f} s',
+# the sleeper track's step, and the refined stepping of a wheel flat on either track
+for support in ('continuous', 'sleepers'):
+    flat = ['wheel.flat_length=0.05', 'wheel.flat_position=0.5', 'solver.distance=1.2']
+    TrackVehicleModel(load_config(overrides=[f'track.support={support}', *flat])).advance(10**4)
+print(f'[setup] step kernels compiled or loaded from the numba cache in {time.perf_counter() - start:.1f} s',
       file=sys.stderr, flush=True)
