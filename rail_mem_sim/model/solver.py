@@ -34,9 +34,10 @@ from .vehicle import build_vehicle
 #: What a time step of its own needs (:meth:`TrackVehicleModel._stepper`): the Newmark
 #: constants, the rail, the vehicle and its kernel view, the kernel parameters, the seats.
 _STEPPER = ('newmark', 'rail', 'vehicle', '_vehicle', '_par', 'seats')
-#: Most steps of solver.dt one call of the compiled refined stepping takes, and the records
-#: beyond one per step it has room for (it stops before a step of solver.dt that might not fit).
-CHUNK, WINDOW_RECORDS = 100_000, 4096
+#: The records one call of the compiled refined stepping has room for, in bytes (it takes as
+#: many steps of solver.dt as fit, and stops before one that might not), and the room it keeps
+#: beyond one record per step of solver.dt for the windows' medium and fine steps.
+CHUNK_BYTES, WINDOW_RECORDS = 64 * 2**20, 4096
 
 
 @dataclass
@@ -385,7 +386,9 @@ class TrackVehicleModel:
                 self._use(1)
                 batch, covered = self._advance(left), None
             else:
-                batch, covered = self._advance_refined(m1, m2, min(left, CHUNK))
+                rows = kernel.OUT_ROWS + kernel.WHEEL_ROWS * self.wheel_count
+                room = max(1, CHUNK_BYTES // (8 * rows) - max(WINDOW_RECORDS, 2 * m1 * m2))
+                batch, covered = self._advance_refined(m1, m2, min(left, room))
                 if not covered and not self.finished:
                     raise RuntimeError(f'no step taken at s = {self.position:.9g} m (fine window)')
             left -= len(batch) if covered is None else covered
