@@ -19,6 +19,19 @@ import numba  # noqa: E402  (after the cache location is set)
 if not numba.config.CACHE_DIR:      # numba was imported before this module
     numba.config.CACHE_DIR = CACHE_DIR
 
-#: Compiled and cached; IEEE division (``x / 0`` is inf, no exception: zero pivots are found
-#: by their callers' checks and reported by return code).
-jit = numba.njit(cache=True, nogil=True, error_model='numpy')
+_njit = numba.njit(cache=True, nogil=True, error_model='numpy')
+
+
+def jit(func):
+    """Compiled and cached; IEEE division (``x / 0`` is inf, no exception: zero pivots are found
+    by their callers' checks and reported by return code).
+
+    numba keys its cache by the path the source was imported from, and the package is imported
+    by two: the checkout (the tests, ``python -m`` from it) and colcon's symlinked build folder
+    (``ros2 run``, the console scripts, anything started elsewhere). The function is given its
+    source's real path first, so that both share one cache: a kernel compiled through one path
+    is not compiled again through the other."""
+    real = os.path.realpath(func.__code__.co_filename)
+    if real != func.__code__.co_filename:
+        func.__code__ = func.__code__.replace(co_filename=real)
+    return _njit(func)

@@ -25,7 +25,6 @@ from __future__ import annotations
 import sys
 import time
 import warnings
-from collections import deque
 from typing import Any, Sequence
 
 import numpy as np
@@ -33,7 +32,6 @@ from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
@@ -56,9 +54,9 @@ from rail_mem_sim.nodes.sim_control import SimulationControl
 from rail_mem_sim.nodes.ros_params import (declare_lenient, declare_model_parameters, integers_as_floats,
                                            model_values, params_file_problem, params_files, pin,
                                            unknown_parameter_problem)
-from rail_mem_sim.nodes.sim_parameters import (DROPPED, NODE_DISTANCE, NODE_PARAMETERS, NOT_REACHED,
-                                              TIMED_CHANGE_SERVICE, TimedChange, check_finite_run,
-                                              timed_trigger)
+from rail_mem_sim.nodes.sim_parameters import (NODE_DISTANCE, NODE_PARAMETERS, NOT_REACHED,
+                                              TIMED_CHANGE_SERVICE, check_finite_run)
+from rail_mem_sim.nodes.held_changes import HeldChanges
 from rail_mem_sim.nodes.spinning import StartupError, run_node
 from rail_mem_sim.progress import said_once
 from rail_mem_sim_msgs.msg import ContactState, RailDeflection, RunInfo, SimStatus, TrackSupports, VehicleState
@@ -92,8 +90,7 @@ class SimNode(Node):
                                self.get_parameter('real_time_factor').value)
         self._measure_step_cost()
         self._accepted = None     # a parameter change validated, to be applied
-        self.timed: deque[TimedChange] = deque()   # held until their triggers, in order
-        self._timed_clients_seen = True
+        self.held = HeldChanges(self)   # timed changes, held until their triggers
         self._make_interfaces()
         self.graph = GraphWatch(self, publishes_clock=self.pub_clock is not None)
         self.add_pre_set_parameters_callback(self._as_declared_types)
@@ -161,7 +158,7 @@ class SimNode(Node):
         self.create_service(SetBool, contract.PAUSE_SERVICE, self._on_pause)
         # Its reply waits for the change's trigger: a group of its own, so that the timer and
         # the other services run meanwhile.
-        self.create_service(SetParametersAtomically, TIMED_CHANGE_SERVICE, self._on_timed_change,
+        self.create_service(SetParametersAtomically, TIMED_CHANGE_SERVICE, self.held.on_request,
                             callback_group=ReentrantCallbackGroup())
         self.control = SimulationControl(self, self, self.config['solver.dt'])
         self.timer = self.create_timer(1.0 / self.rate_hz, self._on_tick)
@@ -231,85 +228,6 @@ class SimNode(Node):
             self.get_logger().info('applied at once: ' + ', '.join(applied))
         if pending:
             self.get_logger().info('applies at the next reset: ' + ', '.join(pending))
-
-    # --- timed changes ------------------------------------------------------------------------
-    async def _on_timed_change(self, request, response):
-        """Hold a change until its trigger (see :mod:`.sim_parameters`); the reply says how it
-        went once it has been applied, refused or dropped. A request without parameters is
-        answered at once (how many are held): the requests sent before it have been taken."""
-        if not request.parameters:
-            response.result = SetParametersResult(successful=True, reason=f'{len(self.timed)} held')
-            return response
-        try:
-            trigger, at, values = timed_trigger([Parameter.from_parameter_msg(p) for p in request.parameters])
-        except ValueError as err:
-            response.result = self._refuse_timed(str(err))
-            return response
-        change = TimedChange(trigger, at, values)
-        problem = self._timed_change_problem(change)
-        if problem:
-            response.result = self._refuse_timed(problem)
-            return response
-        self.timed.append(change)
-        response.result = await change.done
-        return response
-
-    def _timed_change_problem(self, change: TimedChange) -> str:
-        """Why the change cannot apply at its trigger, as far as is known now ('' if it can): an
-        unknown or read-only name, or a value the configuration after the changes held before
-        it refuses (what the run's state allows is checked when it applies)."""
-        for p in change.values:
-            if not self.has_parameter(p.name):
-                return f'{p.name}: sim_node has no such parameter'
-            if self.describe_parameter(p.name).read_only:
-                return f'{p.name} is read-only: restart sim_node with it'
-        config = self.config
-        try:
-            for held in (*self.timed, change):
-                config = config.updated(model_values(integers_as_floats(self, held.values)))
-        except ConfigError as err:
-            return f'at {change.when()}: {err}'
-        return ''
-
-    def _refuse_timed(self, reason: str) -> SetParametersResult:
-        """A refusal; a sequence of changes stops at its first, so every held change is dropped."""
-        self._drop_timed(f'{DROPPED}: a timed change was refused ({reason})')
-        return SetParametersResult(successful=False, reason=reason)
-
-    def _drop_timed(self, reason: str) -> None:
-        """Answer every held change unsuccessful with ``reason`` and forget them."""
-        while self.timed:
-            self.timed.popleft().done.set_result(SetParametersResult(successful=False, reason=reason))
-
-    def _apply_due_changes(self) -> bool:
-        """Apply the held changes whose triggers the run has reached, in order, through the
-        parameter callbacks (so the values are set, validated and logged as any others); True
-        if one was."""
-        applied = False
-        while self.timed and self.timed[0].reached(self.model):
-            change = self.timed.popleft()
-            try:
-                outcome = self.set_parameters_atomically(change.values)
-            except Exception as err:   # noqa: BLE001 - rclpy's refusals (a wrong type) raise
-                outcome = SetParametersResult(successful=False, reason=f'{type(err).__name__}: {err}')
-            if outcome.successful:
-                change.done.set_result(outcome)
-                applied = True
-            else:
-                outcome.reason = f'at {change.when()}: {outcome.reason}'
-                change.done.set_result(self._refuse_timed(outcome.reason))
-        return applied
-
-    def _check_timed_clients(self) -> None:
-        """Drop the held changes once no client of the service is left (param_node was stopped):
-        a schedule stops with its scheduler. Two checks in a row, as the graph lags."""
-        if not self.timed:
-            self._timed_clients_seen = True
-            return
-        seen = self.count_clients(TIMED_CHANGE_SERVICE) > 0
-        if not (seen or self._timed_clients_seen):
-            self._drop_timed(f'{NOT_REACHED}: no client of {TIMED_CHANGE_SERVICE} is left')
-        self._timed_clients_seen = seen
 
     # --- services ----------------------------------------------------------------------------
     def _on_reset(self, request, response):
@@ -384,7 +302,7 @@ class SimNode(Node):
         except ConfigError as err:
             return f'cannot reset: {err}'
         self.clock_offset += self.model.time
-        self._drop_timed(f'{NOT_REACHED}: run {self.run_id} was replaced by run {self.run_id + 1} '
+        self.held.drop(f'{NOT_REACHED}: run {self.run_id} was replaced by run {self.run_id + 1} '
                          '(a reset) before it')
         self.model = model
         self._measure_step_cost()
@@ -405,7 +323,7 @@ class SimNode(Node):
 
     def _on_graph_check(self) -> None:
         self._unless_shutting_down(self.graph.check)
-        self._unless_shutting_down(self._check_timed_clients)
+        self._unless_shutting_down(self.held.check_clients)
 
     def _on_markers(self) -> None:
         self._unless_shutting_down(self._publish_markers)
@@ -430,7 +348,7 @@ class SimNode(Node):
             n_steps = self.pacer.steps_due(now, self.model.intervals)
             if n_steps:
                 steps, compute_s = self._advance_applying(n_steps)
-        self._settle_timed()
+        self.held.settle()
         self.pacer.record(now, self.clock_offset + self.model.time, steps, compute_s)
         if running and self.pacer.update_behind():
             self._report_pace()
@@ -458,29 +376,18 @@ class SimNode(Node):
         dt = self.config['solver.dt']
         start, taken, compute_s = self.model.intervals, 0, 0.0
         while True:
-            applied = self._settle_timed()
+            applied = self.held.settle()
             left = n_steps - (self.model.intervals - start)
             if left <= 0 or self.model.finished:
                 return taken, compute_s
             if applied:
                 self._publish_state()
-            if self.timed:
-                left = min(left, self.timed[0].steps_before(self.model, dt))
+            if self.held:
+                left = min(left, self.held.steps_before(dt))
             batch_taken, batch_s = self._advance(left)
             if not batch_taken:         # a numerical failure (it paused the run)
                 return taken, compute_s
             taken, compute_s = taken + batch_taken, compute_s + batch_s
-
-    def _settle_timed(self) -> bool:
-        """Apply the held changes that are due (True if one was); once the run is over, drop the rest."""
-        if not self.timed:
-            return False
-        model = self.model
-        if model.finished:
-            self._drop_timed(f'{NOT_REACHED}: run {self.run_id} finished at s={model.position:.1f} m, '
-                             f't={model.time:.3f} s (solver.distance {self.config["solver.distance"]:g} m)')
-            return False
-        return self._apply_due_changes()
 
     def _advance(self, n_steps: int) -> tuple[int, float]:
         """Step the model; returns the steps taken and the seconds spent."""
