@@ -149,6 +149,46 @@ def _change(level, to, rail0, vehicle0, par0, rail1, vehicle1, par1, rail2, vehi
 
 
 @jit
+def _step(rail, vehicle, par, seats, run):
+    """:func:`~.kernel.step` at one step size; ``run``: the call's shared arrays (state, wheels,
+    railhead, forces and the step's scratch)."""
+    state, wheels, spec, terms, forces, z, railheads, deltas, wheelset, work = run
+    return step(rail, vehicle, par, state, wheels, spec, terms, forces, z, railheads, deltas,
+                wheelset, work, seats)
+
+
+@jit
+def _fine_slot(level, steps, run, law, out, wheel_out, k, m2, passages, timing):
+    """A medium slot taken as ``m2`` fine steps, from step ``level`` (``steps``: the three
+    steps' arrays as :func:`_change` takes them): ``(records, code, level)``."""
+    rail2, vehicle2, par2, seats2 = steps[6], steps[7], steps[8], steps[12]
+    bad = _change(level, 2, *steps)
+    if bad >= 0:
+        return k, bad, level
+    state = run[0]
+    for sub in range(m2):
+        s = state[T_POSITION]
+        if s >= par2[P_DISTANCE] - 1e-9:
+            break
+        bad = _step(rail2, vehicle2, par2, seats2, run)
+        if bad != -1:
+            return k, bad, 2
+        k = _keep(rail2, run, law, out, wheel_out, k, True, passages, s, timing)
+    return k, -1, 2
+
+
+@jit
+def _keep(rail, run, law, out, wheel_out, k, refined, passages, s_before, timing):
+    """The step just taken as record ``k`` (returns ``k + 1``); in a window, the fine time it
+    holds on (:func:`_fine_until`)."""
+    state, forces, railheads, deltas, wheelset = run[0], run[4], run[6], run[7], run[8]
+    record(rail, state, law, forces, deltas, railheads, wheelset, out, wheel_out, k)
+    if refined:
+        _fine_until(passages, s_before, state, deltas, law, timing)
+    return k + 1
+
+
+@jit
 def advance_refined(rail0, vehicle0, par0, rail1, vehicle1, par1, rail2, vehicle2, par2, state,
                     wheels, spec, terms, forces, out, wheel_out, n_intervals, m1, m2, passages,
                     timing, level, seats0=None, seats1=None, seats2=None):
@@ -172,6 +212,7 @@ def advance_refined(rail0, vehicle0, par0, rail1, vehicle1, par1, rail2, vehicle
     if seats1 is not None:
         keep_seat, keep_stats = np.empty_like(seats1.seat), np.empty_like(seats1.stats)
     dt0, dt1, k, done, bad = par0[P_DT], par1[P_DT], 0, 0, -1
+    run = (state, wheels, spec, terms, forces, z, railheads, deltas, wheelset, work)
     steps = (rail0, vehicle0, par0, rail1, vehicle1, par1, rail2, vehicle2, par2, state, seats0,
              seats1, seats2)
     for interval in range(n_intervals):
@@ -184,12 +225,10 @@ def advance_refined(rail0, vehicle0, par0, rail1, vehicle1, par1, rail2, vehicle
                 break
             bad, level = _change(level, 0, *steps), 0
             if bad == -1:
-                bad = step(rail0, vehicle0, par0, state, wheels, spec, terms, forces, z, railheads,
-                           deltas, wheelset, work, seats0)
+                bad = _step(rail0, vehicle0, par0, seats0, run)
             if bad != -1:
                 return k, done, bad, level
-            record(rail0, state, law, forces, deltas, railheads, wheelset, out, wheel_out, k)
-            k += 1
+            k = _keep(rail0, run, law, out, wheel_out, k, False, passages, s, timing)
             done = interval + 1
             continue
         if k + m1 * m2 > capacity:
@@ -215,33 +254,19 @@ def advance_refined(rail0, vehicle0, par0, rail1, vehicle1, par1, rail2, vehicle
                     keep_state[:], keep_forces[:] = state, forces
                     if seats1 is not None:
                         keep_seat[:], keep_window[:], keep_stats[:] = seats1.seat, seats1.window, seats1.stats
-                bad = step(rail1, vehicle1, par1, state, wheels, spec, terms, forces, z, railheads,
-                           deltas, wheelset, work, seats1)
+                bad = _step(rail1, vehicle1, par1, seats1, run)
                 if bad != -1:
                     return k, done, bad, level
                 if not (airborne and not _airborne(forces)):
-                    record(rail1, state, law, forces, deltas, railheads, wheelset, out, wheel_out, k)
-                    k += 1
-                    _fine_until(passages, s, state, deltas, law, timing)
+                    k = _keep(rail1, run, law, out, wheel_out, k, True, passages, s, timing)
                     continue
                 rail1.solutions[0][:], rail1.pq[:] = keep_u, keep_pq    # landed: take it back
                 vehicle1.history[:], vehicle1.previous[:] = keep_h, keep_prev
                 state[:], forces[:] = keep_state, keep_forces
                 if seats1 is not None:
                     seats1.seat[:], seats1.window[:], seats1.stats[:] = keep_seat, keep_window, keep_stats
-            bad, level = _change(level, 2, *steps), 2
-            if bad >= 0:
+            k, bad, level = _fine_slot(level, steps, run, law, out, wheel_out, k, m2, passages, timing)
+            if bad != -1:
                 return k, done, bad, level
-            for sub in range(m2):
-                s = state[T_POSITION]
-                if s >= par1[P_DISTANCE] - 1e-9:
-                    break
-                bad = step(rail2, vehicle2, par2, state, wheels, spec, terms, forces, z, railheads,
-                           deltas, wheelset, work, seats2)
-                if bad != -1:
-                    return k, done, bad, level
-                record(rail2, state, law, forces, deltas, railheads, wheelset, out, wheel_out, k)
-                k += 1
-                _fine_until(passages, s, state, deltas, law, timing)
         done = interval + 1
     return k, done, bad, level
