@@ -70,10 +70,39 @@ ensure_venv() {
     local want; want="$(stamp_of "$REQ" "$LOCK")"
     if [ "$(cat "$VENV/.requirements.sha256" 2>/dev/null)" != "$want" ]; then
         say "installing ROS 2 Jazzy wheels and Python dependencies (a few minutes on a new machine)"
+        # The step kernels' own dependencies first, so that they compile while the rest installs.
+        # shellcheck disable=SC2086
+        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
+            $KERNEL_DEPS -c "$LOCK" 2> >(grep -v "^WARNING: Location" >&2)
+        start_kernel_compile say
         "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
             -r "$REQ" -c "$LOCK" 2> >(grep -v "^WARNING: Location" >&2)
         echo "$want" > "$VENV/.requirements.sha256"
     fi
+}
+
+# --- step kernels ------------------------------------------------------------------------------
+# What the model's compiled kernels import (numba's cache is filled from the checkout's sources).
+KERNEL_DEPS="numpy scipy PyYAML numba"
+KERNEL_LOG="$ROOT/log/warm_kernel_background.txt"
+
+# Pip and colcon leave about half of the two cores idle: compile the numba step kernels there, at
+# the lowest priority. scripts/warm_kernel.py, run by the main job and the test command, waits for
+# the kernels it needs instead of compiling them again; on a warm cache the background returns at
+# once. With "say": a line saying so (on a new venv; later set-ups start it silently).
+start_kernel_compile() {
+    [ -n "${_kernel_compile_started:-}" ] && return 0
+    _kernel_compile_started=1
+    "$VENV/bin/python" -c 'import importlib.util as u, sys; sys.exit(u.find_spec("numba") is None)' \
+        2>/dev/null || return 0
+    mkdir -p "$ROOT/log"
+    # Not setsid: with the kernel's autogroups a new session would be scheduled as a peer of
+    # the set-up whatever its nice value. Started by a script, it ignores SIGINT already.
+    PYTHONPATH="$ROOT${PYTHONPATH:+:$PYTHONPATH}" nohup \
+        "$VENV/bin/python" "$ROOT/scripts/warm_kernel.py" --background \
+        </dev/null >"$KERNEL_LOG" 2>&1 &
+    [ "${1:-}" = say ] && say "compiling the step kernels in the background (log: ${KERNEL_LOG#"$ROOT"/})"
+    return 0
 }
 
 # The wheels' exported CMake files name the wheel build machine's Python; point them at ours.
@@ -128,6 +157,7 @@ main() {
     local start=$SECONDS
     ensure_tools
     ensure_venv
+    start_kernel_compile        # on a ready venv: after a change of the compiled sources
     repair_cmake_paths
     ensure_build
     say "ready in $((SECONDS - start)) s: source $ROOT/env.sh"
