@@ -3,7 +3,8 @@
 # the check that timing-sensitive tests hold on a loaded 2-core machine (issue 25).
 #   bash scripts/ci_under_load.sh [RUNS] [HOGS]      (defaults: 3 runs, 2 hogs)
 # Each run clones into a new temporary folder (nothing of this checkout's set-up is reused but
-# what any machine keeps: pip's download cache), starts HOGS busy loops, runs
+# what any machine keeps: pip's download cache; numba's kernel cache is a new folder of the run's
+# own, so every run compiles the kernels cold as a new machine does), starts HOGS busy loops, runs
 # `CI=true bash .ci/run` without standard input, stops the hogs, and prints one line:
 # run, exit code, wall time, the pytest summary line. Exit 0 only if every run passed.
 set -uo pipefail
@@ -24,12 +25,12 @@ for run in $(seq 1 "$RUNS"); do
     commit="$(git -C "$dir/repo" rev-parse --short HEAD)"
     for _ in $(seq 1 "$HOGS"); do (exec yes > /dev/null) & hogs+=("$!"); done
     start=$(date +%s)
-    (cd "$dir/repo" && CI=true bash .ci/run < /dev/null > "$dir/ci.log" 2>&1)
+    (cd "$dir/repo" && CI=true NUMBA_CACHE_DIR="$dir/numba" bash .ci/run < /dev/null > "$dir/ci.log" 2>&1)
     code=$?
     stop_hogs
     summary="$(grep -E '^(=+ )?[0-9]+ (passed|failed)' "$dir/ci.log" | tail -1)"
     echo "run $run ($commit): exit $code in $(( $(date +%s) - start )) s with $HOGS hogs: $summary (log $dir/ci.log)"
-    rm -rf "$dir/repo"          # its venv and build: about 1 GB
+    rm -rf "$dir/repo" "$dir/numba"      # its venv, build and kernels: about 1 GB
     [ "$code" -eq 0 ] || failed=1
 done
 exit "$failed"
