@@ -26,8 +26,9 @@ QUIET = {'analysis.window_reference': 'start', 'analysis.window_offset': 0.0,
          'analysis.sustained_window': 0.0, 'transition.position': 10.0}
 #: Columns that differ from run to run by nature (the wall time of a case).
 TIMING = ('wall_time_s',)
-#: Cases of the fault tests: enough for a few seconds of work to interrupt (40 m each).
-CASES = 60
+#: Cases of the fault tests (1500 m each, see _long_spec): a few seconds of work to interrupt, and
+#: a tenth of them (the first progress line) as many as the first wave times alone on two workers.
+CASES = 40
 
 
 def _free_port() -> int:
@@ -210,7 +211,7 @@ def test_the_dashboard_holds_the_whole_sweep_while_it_runs(tmp_path):
         proc.kill()
     assert proc.returncode == 0, err
     assert counts['workers'] == 2 and counts['processing'] <= 2, counts
-    # 10 % of the 60 cases are done: the 4 timed alone are gone, the rest is held.
+    # 10 % of the cases are done: the 4 timed alone are gone, the rest is held.
     assert counts['tasks'] >= 5, counts
     assert _tasks(err) >= counts['tasks']
 

@@ -20,7 +20,7 @@ WARM = ROOT / 'scripts' / 'warm_kernel.py'
 
 #: A stand-in for a background worker holding the continuous group: it takes the lock, writes its
 #: pid as the worker does, then burns CPU (argv[1] seconds, "a compile") or sleeps ("starved").
-HOLDER = '''
+HOLDER = """
 import fcntl, sys, time
 handle = open(sys.argv[2], "a+")
 fcntl.flock(handle, fcntl.LOCK_EX)
@@ -31,7 +31,7 @@ while time.monotonic() < end:
     if sys.argv[3] == "sleep":
         time.sleep(0.05)
 handle.truncate(0)
-'''
+"""
 
 
 def _hold(seconds: float, mode: str) -> subprocess.Popen:
