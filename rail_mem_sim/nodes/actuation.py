@@ -78,12 +78,15 @@ class Actuation:
         self.received = 0
         self.warned: dict[str, tuple[float, int]] = {}
         # The subscription is on a node of its own that no executor spins: sim_node takes what
-        # came before each step (at most the queue's depth, the latest last), so a flood costs it
-        # nothing between steps (the middleware drops what overflows the queue).
+        # came before each step, so a flood costs it nothing between steps. Only the latest
+        # command acts, so the queue keeps one: a flood costs the step one take, not the topic's
+        # depth (10) of them, the only work of the loop that grows with a flood (two fresh-clone
+        # CI runs measured its thread 15 % and 25 % dearer during one); the middleware drops the rest.
         self.inbox = rclpy.create_node(f'{node.get_name()}_actuator_commands', namespace=node.get_namespace(),
                                        context=node.context, start_parameter_services=False)
         self.sub = self.inbox.create_subscription(Float64MultiArray, contract.ACTUATOR_COMMANDS.name,
-                                                  lambda raw: None, profile(contract.ACTUATOR_COMMANDS), raw=True)
+                                                  lambda raw: None, profile(contract.ACTUATOR_COMMANDS, depth=1),
+                                                  raw=True)
         self.applied_pub = node.create_publisher(Float64MultiArray, contract.ACTUATOR_APPLIED.name,
                                                  profile(contract.ACTUATOR_APPLIED))
         self.restart()
