@@ -1,9 +1,12 @@
-"""What the long-running commands tell a person as they go: a progress bar on stderr, and each
-distinct warning once (no dependency beyond the stdlib)."""
+"""What the long-running commands tell a person as they go, and how they hear a person stop
+them: a progress bar on stderr, each distinct warning once, and a Ctrl-C that no library can
+swallow (no dependency beyond the stdlib)."""
 from __future__ import annotations
 
 import contextlib
+import signal
 import sys
+import threading
 import time
 import warnings
 from typing import Callable, Iterator, TextIO
@@ -78,3 +81,47 @@ def said_once(category: type[Warning], say: Callable[[str], None] | None,
                 say(str(message))
         warnings.showwarning = show
         yield said
+
+
+class _Interrupts:
+    """SIGINT raises KeyboardInterrupt, as Python's own handler does, and is also remembered.
+
+    Python runs a signal's handler wherever the main thread happens to be, and an exception
+    raised in a few places there is printed and dropped, never propagated: a gc callback (the
+    Dask client registers one), a ``__del__``, a weakref callback. A sweep whose Ctrl-C landed
+    in one of those ran on to its end and exited 0. The loops of a long command therefore also
+    ask :func:`raise_if_interrupted` between the results they take.
+    """
+
+    def __init__(self) -> None:
+        self.pending = False
+
+    def __call__(self, signum: int, frame: object) -> None:
+        self.pending = True
+        raise KeyboardInterrupt
+
+
+_INTERRUPTS = _Interrupts()
+
+
+def take_interrupts() -> None:
+    """Have SIGINT raise KeyboardInterrupt and be remembered (:func:`raise_if_interrupted`).
+
+    Also where SIGINT came ignored: a command a script starts in the background (``cmd &``
+    without job control) inherits it ignored, and ``kill -INT`` would not stop it cleanly.
+    A handler a program set of its own is left alone, and only the main thread may set one.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return
+    if signal.getsignal(signal.SIGINT) in (signal.SIG_IGN, signal.SIG_DFL,
+                                           signal.default_int_handler, _INTERRUPTS):
+        _INTERRUPTS.pending = False
+        signal.signal(signal.SIGINT, _INTERRUPTS)
+
+
+def raise_if_interrupted() -> None:
+    """Raise KeyboardInterrupt if a SIGINT came since :func:`take_interrupts` and its own
+    KeyboardInterrupt was dropped where it was raised (the flag clears as it raises here)."""
+    if _INTERRUPTS.pending:
+        _INTERRUPTS.pending = False
+        raise KeyboardInterrupt

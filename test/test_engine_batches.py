@@ -4,13 +4,17 @@ an item that raises or kills its worker takes no other item with it.
 The planner is checked as plain logic; the engine on a real LocalCluster on loopback, with
 items that sleep for a known time.
 """
+import gc
 import os
+import signal
+import sys
 import time
 
 import dask
 import distributed  # noqa: F401  (its defaults in dask.config before the fixture sets one)
 import pytest
 
+from rail_mem_sim.progress import take_interrupts
 from rail_mem_sim.study.engine import TAIL_BATCHES, BatchPlan, Engine
 
 
@@ -123,3 +127,54 @@ def test_an_item_that_kills_its_worker_takes_no_other_item_with_it(engine):
         got[80].result()
     assert all(got[i].result()[0] == i for i in got if i != 80)
     engine.client.wait_for_workers(2, timeout=60)   # the nanny brought the worker back
+
+
+@pytest.fixture
+def interrupts(monkeypatch):
+    """The long commands' SIGINT handler (take_interrupts), the previous one back afterwards;
+    the exceptions Python drops (printed as "Exception ignored in ...") in a list."""
+    before = signal.getsignal(signal.SIGINT)
+    dropped = []
+    monkeypatch.setattr(sys, 'unraisablehook', dropped.append)
+    take_interrupts()
+    assert signal.getsignal(signal.SIGINT) is not before
+    yield dropped
+    signal.signal(signal.SIGINT, before)
+
+
+def _ctrl_c_in_a_gc_callback() -> None:
+    """A Ctrl-C that arrives while the collector runs a callback, as Dask's client has one
+    (distributed's GCDiagnosis): its KeyboardInterrupt is raised there, and dropped."""
+    def bite(phase, info):
+        if phase == 'start':
+            gc.callbacks.remove(bite)
+            signal.raise_signal(signal.SIGINT)
+    gc.callbacks.append(bite)
+    gc.collect()
+
+
+def test_a_ctrl_c_that_a_gc_callback_dropped_still_stops_the_loop(engine, interrupts):
+    # Seen in a CI run: a sweep's SIGINT landed in Dask's gc callback and the sweep ran all
+    # its cases and exited 0 instead of 130 ("interrupted: rerun the same command to resume").
+    items = [{'n': n, 's': 0.05} for n in range(40)]
+    results = engine.as_completed(_nap, items)
+    taken = [next(results)]
+    _ctrl_c_in_a_gc_callback()
+    assert [d.exc_type for d in interrupts] == [KeyboardInterrupt]   # Python dropped it
+    with pytest.raises(KeyboardInterrupt):
+        taken.extend(results)
+    assert len(taken) < len(items)
+    results.close()
+
+
+def test_each_command_starts_with_no_ctrl_c_pending(engine, interrupts):
+    # A Ctrl-C that propagated stays remembered until the next take_interrupts: a command run
+    # again in the same process (main() in a test, a resumed study) starts clean.
+    with pytest.raises(KeyboardInterrupt):
+        signal.raise_signal(signal.SIGINT)
+    items = [{'n': n, 's': 0.001} for n in range(5)]
+    with pytest.raises(KeyboardInterrupt):
+        dict(engine.as_completed(_nap, items))
+    take_interrupts()
+    got = dict(engine.as_completed(_nap, items))
+    assert sorted(got) == list(range(5)) and not interrupts

@@ -11,24 +11,23 @@ import argparse
 import errno
 import math
 import os
-import signal
-import threading
 from pathlib import Path
 from typing import Callable, Sequence
 
 from rail_mem_sim.model.params import ConfigError, escaped
 from rail_mem_sim.nodes.options import as_typed, number
+from rail_mem_sim.progress import take_interrupts
 
 
 def take_sigint() -> None:
-    """Take SIGINT as a terminal's Ctrl-C (KeyboardInterrupt) even where it came ignored: a
-    command a script starts in the background (``cmd &`` without job control) inherits SIGINT
-    ignored, so ``kill -INT`` would not stop a sweep or a settlement study cleanly (its store
-    flushed, "rerun to resume"), and it ran to its end instead. The nodes do the same
-    (:mod:`rail_mem_sim.nodes.spinning`). Only the main thread may set a handler."""
-    if (threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is signal.SIG_IGN):
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    """Take SIGINT as a terminal's Ctrl-C (KeyboardInterrupt) even where it came ignored, and
+    never lose it: a command a script starts in the background (``cmd &`` without job
+    control) inherits SIGINT ignored, so ``kill -INT`` would not stop a sweep or a settlement
+    study cleanly (its store flushed, "rerun to resume"), and a KeyboardInterrupt raised inside
+    a Dask gc callback is dropped by Python: the sweep's loop asks again between results
+    (:func:`rail_mem_sim.progress.raise_if_interrupted`). The nodes do the same
+    (:mod:`rail_mem_sim.nodes.spinning`)."""
+    take_interrupts()
 
 
 def _writable_folder(folder: Path, what: str) -> None:

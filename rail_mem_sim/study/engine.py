@@ -24,6 +24,8 @@ import time
 import uuid
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
+from rail_mem_sim.progress import raise_if_interrupted
+
 #: Environment variable naming the scheduler to join (Dask's own name for it).
 SCHEDULER_ENV = 'DASK_SCHEDULER_ADDRESS'
 #: Every address of a local cluster: nothing listens beyond this machine.
@@ -177,6 +179,7 @@ class Engine:
             for _ in range(min(FIRST_WAVE * workers, len(plan.pending))):
                 submit(plan.take(workers))
             for future in running:
+                raise_if_interrupted()   # a Ctrl-C whose KeyboardInterrupt Dask's gc hook ate
                 _, indices = batches.pop(future.key)
                 try:
                     seconds, outcomes = future.result()
@@ -191,6 +194,7 @@ class Engine:
                     timed += 1
                 for i, (ok, value) in zip(indices, outcomes):
                     yield i, Outcome(value) if ok else Outcome(error=value)
+                raise_if_interrupted()   # before waiting on the next batch
                 if plan.pending and (timed > workers or not batches):
                     submit_rest()
         finally:
