@@ -22,6 +22,7 @@ import pytest
 rclpy = pytest.importorskip('rclpy', reason='needs the ROS 2 environment (source env.sh)')
 
 from ros_harness import start_logged, stop  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 from stepping_client import SteppingClient  # noqa: E402
@@ -56,7 +57,7 @@ def sim(tmp_path_factory):
         'start_paused': 'true', 'actuator.timeout': TIMEOUT, 'actuator.decay_time': DECAY})
     rclpy.init()
     client = SteppingClient({'vehicle/state': VehicleState, 'vehicle/actuator_applied': Float64MultiArray,
-                             'sim/status': SimStatus})
+                             'sim/status': SimStatus, '/diagnostics': DiagnosticArray})
     client.pause_client = client.create_client(SetBool, 'sim/pause')
     try:
         client.subs = client.subs[:1] + client.subs[2:]     # applied appears with the first command
@@ -133,41 +134,61 @@ def cpu_seconds(pid: int, thread: int | None = None) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def counts(message: DiagnosticArray) -> dict[str, int]:
+    """The actuator commands' counts of one /diagnostics message."""
+    return {kv.key.rpartition('.')[2]: int(kv.value) for kv in message.status[0].values
+            if kv.key.startswith('actuator_commands.')}
+
+
 def test_a_flood_of_bad_commands_costs_sim_node_nothing(sim):
     """A controller flooding the topic (as fast as rclpy publishes here) with wrong-length commands:
-    the CPU time per simulated second of sim_node's own thread (its loop: the steps, the
-    publishing, the drain of the commands) stays what it was, one warning line per 5 s, running.
-    The middleware's receive threads in the process do work per message that no node can refuse
-    (measured: 0.21 s per simulated s before, 0.45 during a 45 kHz flood on an idle machine, 0.13
-    during a 6 kHz one on a loaded machine); the machine's real-time factor then depends on whether
-    the flooder and they leave the loop a core."""
+    sim_node's loop takes at most two commands and decodes at most one before each model call
+    (its counts on /diagnostics), keeps its real-time factor, says one warning line per 5 s and
+    runs on. The middleware drops what the queue of one does not keep.
+
+    Its main thread's CPU per simulated second is printed, not bounded: on this VM it is not a
+    measure of the loop's work to within 25 %. Nine consecutive 4 s windows of one sim_node
+    beside two CPU hogs gave 0.136 to 0.214 s per simulated s without a flood, and 0.165 and
+    0.167 in two windows of a 48 and 59 kHz flood among them; a bound of 1.15x on one pair of
+    windows failed two fresh-clone CI runs (0.175 -> 0.219, 0.214 -> 0.247). The middleware's
+    receive threads in the process do work per message that no node can refuse (the whole
+    process's CPU is printed too)."""
     client, process, log = sim
     future = client.pause_client.call_async(SetBool.Request(data=False))
     client.wait_for(future.done, 10.0, 'sim/pause false')
 
-    def cost(seconds: float) -> tuple[float, float, float]:
+    def cost(seconds: float) -> tuple[float, float, float, dict[str, int]]:
         """CPU seconds per simulated second over ``seconds`` of sim_node's own (main) thread and of
-        the whole process, and the real-time factor."""
+        the whole process, the real-time factor, and the actuator counts' increments between the
+        first and the last /diagnostics message of the window."""
         client.spin_for(0.2)
         main0, cpu0 = cpu_seconds(process.pid, process.pid), cpu_seconds(process.pid)
         sim0, wall0 = client.messages['sim/status'][-1].sim_time, time.monotonic()
+        seen = len(client.messages['/diagnostics'])
         client.spin_for(seconds)
         main1, cpu1 = cpu_seconds(process.pid, process.pid), cpu_seconds(process.pid)
         sim1, wall1 = client.messages['sim/status'][-1].sim_time, time.monotonic()
-        return (main1 - main0) / (sim1 - sim0), (cpu1 - cpu0) / (sim1 - sim0), (sim1 - sim0) / (wall1 - wall0)
+        window = client.messages['/diagnostics'][seen:]
+        assert len(window) >= 2, len(window)
+        first, last = counts(window[0]), counts(window[-1])
+        return ((main1 - main0) / (sim1 - sim0), (cpu1 - cpu0) / (sim1 - sim0), (sim1 - sim0) / (wall1 - wall0),
+                {k: last[k] - first[k] for k in last})
     client.spin_for(2.0)
-    before, total_before, rtf_before = cost(4.0)
+    before, total_before, rtf_before, _ = cost(4.0)
     lines_before = log.read_text().count('entries')
     flooder = subprocess.Popen([sys.executable, '-c', FLOOD, '7'], stdout=subprocess.PIPE, text=True)
     client.spin_for(2.0)
-    during, total_during, rtf_during = cost(4.0)
+    during, total_during, rtf_during, took = cost(4.0)
     out, _ = flooder.communicate(timeout=30)
     rate = float(out.strip().splitlines()[-1])
     time.sleep(0.5)
     warnings = log.read_text().count('entries') - lines_before
     print(f'flood {rate:.0f} commands/s: sim_node main thread CPU {before:.3f} s per simulated s before, '
           f'{during:.3f} during (whole process {total_before:.3f}, {total_during:.3f}); real-time factor '
-          f'{rtf_before:.3f} before, {rtf_during:.3f} during; {warnings} warning lines')
+          f'{rtf_before:.3f} before, {rtf_during:.3f} during; {warnings} warning lines; in the window {took}')
     assert process.poll() is None
-    assert during <= 1.15 * before, (before, during)
+    assert took['looks'] > 0 and took['decoded'] > 0, took
+    assert took['received'] <= 2 * took['looks'], took        # the queue keeps one
+    assert took['refused'] == took['decoded'] <= took['looks'], took
+    assert rtf_during >= 0.95 * min(rtf_before, 1.0), (rtf_before, rtf_during)
     assert 1 <= warnings <= 3, warnings

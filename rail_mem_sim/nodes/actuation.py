@@ -75,7 +75,9 @@ class Actuation:
         self.node = node
         self.timeout = float(node.get_parameter('actuator.timeout').value)
         self.decay = float(node.get_parameter('actuator.decay_time').value)
-        self.received = 0
+        # Counts on /diagnostics: the looks (one before each model call), the commands taken
+        # from the topic and those of them refused; decoded is at most one a look.
+        self.looks = self.received = self.decoded = self.refused = 0
         self.warned: dict[str, tuple[float, int]] = {}
         # The subscription is on a node of its own that no executor spins: sim_node takes what
         # came before each step, so a flood costs it nothing between steps. Only the latest
@@ -118,11 +120,18 @@ class Actuation:
         self.node.get_logger().warning(text + more)
         self.warned[kind] = (now, 0)
 
+    def values(self) -> dict[str, str]:
+        """The counts as /diagnostics key-value pairs."""
+        return {f'actuator_commands.{name}': str(getattr(self, name))
+                for name in ('looks', 'received', 'decoded', 'refused')}
+
     def _take(self, raw: bytes) -> None:
+        self.decoded += 1
         data = [float(v) for v in deserialize_message(raw, Float64MultiArray).data]
         try:
             self.command = self.node.model.set_actuator_forces(data)
         except ActuatorCommandError as err:
+            self.refused += 1
             kind = 'length' if len(data) != len(self.node.model.actuators) else 'value'
             self._warn(kind, f'{contract.ACTUATOR_COMMANDS.name}: {err}; ignored (the forces before it go on)')
             return
@@ -144,6 +153,7 @@ class Actuation:
 
     def prepare(self, left: int) -> int:
         """Apply what acts from the next step; the steps (at most ``left``) until it may change."""
+        self.looks += 1
         raw = self._latest()
         if raw is not None:
             self._take(raw)

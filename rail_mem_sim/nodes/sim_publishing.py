@@ -149,7 +149,7 @@ class SimPublishers:
             behind=pacer.behind and not (node.paused or model.finished),
             paused=node.paused, finished=bool(model.finished), last_error=node.last_error,
             sim_time=float(model.time), distance=float(model.position), step_count=int(model.steps),
-            comfort=self.ride.values())
+            comfort={**self.ride.values(), **node.instruments.actuation.values()})
         self._send(self.diagnostics, standard_topics.diagnostics(self._now(), health))
 
     def run_description(self, reason: str) -> None:

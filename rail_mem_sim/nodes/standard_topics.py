@@ -186,7 +186,8 @@ class Health:
     sim_time: float
     distance: float
     step_count: int
-    #: Ride comfort key-value pairs (:class:`~.ride_monitor.RideMonitor`), appended as they are.
+    #: Ride comfort key-value pairs (:class:`~.ride_monitor.RideMonitor`) and the actuator
+    #: commands' counts (:class:`~.actuation.Actuation`), appended as they are.
     comfort: dict = field(default_factory=dict)
 
 
