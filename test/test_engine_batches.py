@@ -133,11 +133,12 @@ def test_an_item_that_kills_its_worker_takes_no_other_item_with_it(engine):
 def interrupts(monkeypatch):
     """The long commands' SIGINT handler (take_interrupts), the previous one back afterwards;
     the exceptions Python drops (printed as "Exception ignored in ...") in a list."""
-    before = signal.getsignal(signal.SIGINT)
+    before = signal.getsignal(signal.SIGINT)   # an in-process main() of a test before may have set it
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     dropped = []
     monkeypatch.setattr(sys, 'unraisablehook', dropped.append)
     take_interrupts()
-    assert signal.getsignal(signal.SIGINT) is not before
+    assert signal.getsignal(signal.SIGINT) is not signal.default_int_handler
     yield dropped
     signal.signal(signal.SIGINT, before)
 
